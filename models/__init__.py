@@ -1,0 +1,14 @@
+"""The physics of flapfoil as plain, importable Python (no FMI).
+
+Modules
+-------
+constants            physical constants and the sign convention, written once
+waves                wave spectra, sea states and their realisations
+hull_geometry        hull forms (Wigley, Series-60-like), meshes, hydrostatics
+hydrodynamic_database  BEM (Capytaine) radiation/excitation database and readers
+seakeeping           frequency-domain heave-pitch RAOs
+
+Modules used inside the FMUs (waves, constants and the time-domain models)
+import only numpy and use relative imports, so the FMU build can embed them
+under a unique package name.
+"""

@@ -1,0 +1,130 @@
+"""Comparisons of the hull pipeline with Journee's (1992) Wigley experiments.
+
+Each function returns rows (dicts) of measured, computed and relative error,
+so docs and tests quote numbers computed here rather than typed in.
+The measured tables are read from the project's shared published data
+(``../shared/data`` beside the checkout) or a directory given explicitly.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .constants import GRAVITY
+from .hull_geometry import wigley_hull
+from .hydrodynamic_database import FORWARD_SPEED_TREATMENTS, HydrodynamicDatabase, build_database
+from .seakeeping import response_amplitude_operators
+from .waves import wave_frequency_from_encounter
+
+WIGLEY_LENGTH = 3.0
+WIGLEY_VOLUME = 0.0780  # m^3, Journee's nominal displacement used in his non-dimensionalisation
+
+
+def shared_data_dir() -> Path:
+    """$FLAPFOIL_SHARED_DATA, else ``shared/data`` beside the checkout, else ``../shared/data`` from here."""
+    import os
+
+    if os.environ.get("FLAPFOIL_SHARED_DATA"):
+        return Path(os.environ["FLAPFOIL_SHARED_DATA"])
+    beside_checkout = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+    return beside_checkout if beside_checkout.is_dir() else Path.cwd().parent / "shared" / "data"
+
+
+def read_table(name, data_dir=None):
+    path = Path(data_dir or shared_data_dir()) / name
+    if not path.is_file():
+        raise FileNotFoundError(f"published data {str(path)!r}: not found")
+    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    rows = []
+    for row in csv.DictReader(lines):
+        rows.append({k: (float(v) if k != "model" else v) for k, v in row.items()})
+    return rows
+
+
+def _omega_of(lambda_over_L):
+    return np.sqrt(2 * math.pi * GRAVITY / (np.asarray(lambda_over_L, dtype=float) * WIGLEY_LENGTH))
+
+
+def wigley_comparisons(n_length=40, n_depth=8, data_dir=None):
+    """All three Wigley comparisons, for both forward-speed treatments.
+
+    Returns a dict of row lists: 'zero_speed' (Table 10, models III and IV),
+    'fn02_heave_rao' (Table 8, III) and 'fn03_forced_heave' (Table 2-III).
+    """
+    L = WIGLEY_LENGTH
+    sqrt_gl = math.sqrt(GRAVITY * L)
+    zero = read_table("wigley_zero_speed_table10.csv", data_dir)
+    fn02 = read_table("wigley3_fn020_heave_rao.csv", data_dir)
+    forced = read_table("wigley3_fn030_forced_heave_table2.csv", data_dir)
+    U02, U03 = 0.2 * sqrt_gl, 0.3 * sqrt_gl
+    omega_forced = wave_frequency_from_encounter(np.array([r["omega_e_nd"] for r in forced]) * math.sqrt(GRAVITY / L), U03)
+    out = {"zero_speed": [], "fn02_heave_rao": [], "fn03_forced_heave": []}
+    for model in ("III", "IV"):
+        hull = wigley_hull(model, n_length=n_length, n_depth=n_depth)
+        rows = [r for r in zero if r["model"] == model]
+        lam = np.array([r["lambda_over_L"] for r in rows])
+        if model == "III":
+            omegas = np.concatenate([_omega_of(lam), _omega_of([r["lambda_over_L"] for r in fn02]), omega_forced])
+            speeds = [0.0, U02, U03]
+        else:
+            omegas, speeds = _omega_of(lam), [0.0]
+        for treatment in FORWARD_SPEED_TREATMENTS if model == "III" else ("strip",):
+            db = HydrodynamicDatabase.from_capytaine_dataset(
+                build_database(hull, np.unique(omegas), speeds, treatment=treatment, progress=False))
+            if treatment == "strip":  # zero speed: both treatments are the same BEM problem
+                rao = response_amplitude_operators(db, 0.0, _omega_of(lam), length=L)
+                for r, h, p in zip(rows, rao.heave_rao.values, rao.pitch_rao.values):
+                    out["zero_speed"].append({
+                        "model": model, "lambda_over_L": r["lambda_over_L"],
+                        "heave_measured": r["heave_za_over_zeta"], "heave_computed": float(h),
+                        "heave_error": float(h / r["heave_za_over_zeta"] - 1),
+                        "pitch_measured": r["pitch_theta_over_k_zeta"], "pitch_computed": float(p),
+                        "pitch_error": float(p / r["pitch_theta_over_k_zeta"] - 1)})
+            if model != "III":
+                continue
+            lam02 = np.array([r["lambda_over_L"] for r in fn02])
+            rao = response_amplitude_operators(db, U02, _omega_of(lam02), length=L)
+            for r, h in zip(fn02, rao.heave_rao.values):
+                out["fn02_heave_rao"].append({
+                    "treatment": treatment, "lambda_over_L": r["lambda_over_L"],
+                    "measured": r["heave_za_over_zeta"], "computed": float(h),
+                    "error": float(h / r["heave_za_over_zeta"] - 1)})
+            ds = db.at_speed(U03)
+            for r, w in zip(forced, omega_forced):
+                sel = ds.sel(omega=w, method="nearest").sel(influenced_dof="Heave", radiating_dof="Heave")
+                rv = float(db.dataset.attrs["rho"]) * WIGLEY_VOLUME
+                a_nd = float(sel.added_mass) / rv
+                b_nd = float(sel.radiation_damping) / rv * math.sqrt(L / GRAVITY)
+                out["fn03_forced_heave"].append({
+                    "treatment": treatment, "omega_e_nd": r["omega_e_nd"],
+                    "A33_measured": r["A33_nd"], "A33_computed": a_nd, "A33_error": a_nd / r["A33_nd"] - 1,
+                    "B33_measured": r["B33_nd"], "B33_computed": b_nd, "B33_error": b_nd / r["B33_nd"] - 1})
+    return out
+
+
+def markdown_tables(results) -> str:
+    """The comparison as Markdown tables (what docs/hull_pipeline.md quotes)."""
+    lines = ["### Zero speed, head seas (Journee Table 10)", "",
+             "| model | lambda/L | heave meas. | heave comp. | error | pitch/(k) meas. | pitch/(k) comp. | error |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in results["zero_speed"]:
+        lines.append(f"| {r['model']} | {r['lambda_over_L']:.2f} | {r['heave_measured']:.3f} | {r['heave_computed']:.3f} | "
+                     f"{100 * r['heave_error']:+.1f} % | {r['pitch_measured']:.3f} | {r['pitch_computed']:.3f} | "
+                     f"{100 * r['pitch_error']:+.1f} % |")
+    lines += ["", "### Wigley III, Fn = 0.2, heave RAO in head waves (Journee Table 8)", "",
+              "| treatment | lambda/L | measured | computed | error |", "|---|---|---|---|---|"]
+    for r in results["fn02_heave_rao"]:
+        lines.append(f"| {r['treatment']} | {r['lambda_over_L']:.2f} | {r['measured']:.3f} | {r['computed']:.3f} | "
+                     f"{100 * r['error']:+.1f} % |")
+    lines += ["", "### Wigley III, Fn = 0.3, forced heave (Journee Table 2-III)", "",
+              "| treatment | w_e sqrt(L/g) | A33 meas. | A33 comp. | error | B33 meas. | B33 comp. | error |",
+              "|---|---|---|---|---|---|---|---|"]
+    for r in results["fn03_forced_heave"]:
+        lines.append(f"| {r['treatment']} | {r['omega_e_nd']:.2f} | {r['A33_measured']:.3f} | {r['A33_computed']:.3f} | "
+                     f"{100 * r['A33_error']:+.1f} % | {r['B33_measured']:.3f} | {r['B33_computed']:.3f} | "
+                     f"{100 * r['B33_error']:+.1f} % |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,287 @@
+"""Irregular long-crested head seas: spectra, sea states and realisations.
+
+One sea, one place: every unit that needs the waves (hull excitation, wing
+inflow, plots, statistics) builds its :class:`WaveComponents` from the same
+few parameters through :meth:`SeaState.components`, so they all see one sea.
+
+Conventions (see :mod:`constants`): deep water, waves travel toward -x (head
+seas for a ship advancing along +x).  In earth-fixed coordinates X the
+elevation is   eta(X, t) = sum_i a_i cos(w_i t + k_i X + phi_i);
+a ship-fixed point x sits at X = x + U t, so there
+    eta(x, t) = sum_i a_i cos(w_e,i t + k_i x + phi_i),   w_e = w + k U.
+
+numpy only: embedded in the FMUs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .constants import GRAVITY
+
+SPECTRA = ("jonswap", "pierson-moskowitz")
+
+# JONSWAP peak-width parameters (Hasselmann et al. 1973)
+SIGMA_BELOW_PEAK = 0.07
+SIGMA_ABOVE_PEAK = 0.09
+
+
+def deep_water_wavenumber(omega):
+    """k = w^2 / g [rad/m]."""
+    return np.asarray(omega, dtype=float) ** 2 / GRAVITY
+
+
+def encounter_frequency(omega, speed, heading_deg=180.0):
+    """Encounter frequency w_e = w - k U cos(beta) [rad/s]; head seas beta = 180 deg give w + kU."""
+    omega = np.asarray(omega, dtype=float)
+    return omega - deep_water_wavenumber(omega) * speed * math.cos(math.radians(heading_deg))
+
+
+def wave_frequency_from_encounter(omega_e, speed):
+    """Inverse of :func:`encounter_frequency` in head seas (unique since w_e grows with w)."""
+    omega_e = np.asarray(omega_e, dtype=float)
+    if speed == 0.0:
+        return omega_e
+    # k U = w^2 U/g ; solve (U/g) w^2 + w - w_e = 0 for the positive root
+    a = speed / GRAVITY
+    return (-1.0 + np.sqrt(1.0 + 4.0 * a * omega_e)) / (2.0 * a)
+
+
+def _check_positive(name, value):
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value!r}: expected a finite number > 0")
+
+
+def _spectrum_shape(kind, omega, tp, gamma):
+    """Unnormalised one-sided spectral shape in w [arbitrary units]."""
+    omega = np.asarray(omega, dtype=float)
+    wp = 2.0 * math.pi / tp
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        base = omega ** -5.0 * np.exp(-1.25 * (wp / omega) ** 4)
+        if kind == "jonswap" and gamma != 1.0:
+            sigma = np.where(omega <= wp, SIGMA_BELOW_PEAK, SIGMA_ABOVE_PEAK)
+            r = np.exp(-((omega - wp) ** 2) / (2.0 * sigma**2 * wp**2))
+            base = base * gamma**r
+    return np.where(omega > 0, np.nan_to_num(base), 0.0)
+
+
+@dataclass(frozen=True)
+class WaveSpectrum:
+    """A one-sided wave spectrum S(w) [m^2 s/rad].
+
+    kind: 'jonswap' (peak enhancement ``gamma``, sigma = 0.07 / 0.09) or
+    'pierson-moskowitz' (ITTC two-parameter / Bretschneider form with peak
+    period Tp; equal to JONSWAP with gamma = 1).  The level is normalised
+    numerically so that 4 sqrt(m0) = Hs: the closed-form JONSWAP factor
+    (1 - 0.287 ln gamma) is only approximate.
+    """
+
+    kind: str = "jonswap"
+    significant_wave_height: float = 5.0  # Hs [m]
+    peak_period: float = 11.0  # Tp [s]
+    gamma: float = 3.3
+
+    def __post_init__(self):
+        if self.kind not in SPECTRA:
+            raise ValueError(f"spectrum = {self.kind!r}: expected one of {', '.join(SPECTRA)}")
+        _check_positive("significant_wave_height", self.significant_wave_height)
+        _check_positive("peak_period", self.peak_period)
+        if self.kind == "jonswap" and not (1.0 <= self.gamma <= 10.0):
+            raise ValueError(f"gamma = {self.gamma!r}: expected a peak enhancement factor between 1 and 10")
+        # numerical normalisation on a fine grid covering all the energy
+        wp = self.peak_frequency
+        grid = np.linspace(0.2 * wp, 20.0 * wp, 20001)
+        shape = _spectrum_shape(self.kind, grid, self.peak_period, self._gamma)
+        m0_shape = np.trapezoid(shape, grid)
+        object.__setattr__(self, "_level", (self.significant_wave_height**2 / 16.0) / m0_shape)
+
+    @property
+    def _gamma(self):
+        return self.gamma if self.kind == "jonswap" else 1.0
+
+    @property
+    def peak_frequency(self):
+        """w_p = 2 pi / Tp [rad/s]."""
+        return 2.0 * math.pi / self.peak_period
+
+    def density(self, omega):
+        """S(w) [m^2 s/rad] at wave frequencies ``omega`` [rad/s]."""
+        return self._level * _spectrum_shape(self.kind, omega, self.peak_period, self._gamma)
+
+
+@dataclass(frozen=True)
+class WaveComponents:
+    """A finite sum of regular head-sea components: the one realisation of a sea.
+
+    Arrays of equal length: absolute frequency ``omega`` [rad/s], amplitude
+    [m], phase [rad], bin width ``delta_omega`` [rad/s] (zero for regular
+    waves).  ``ramp_duration`` [s]: a cosine ramp 0 -> 1 on every wave
+    quantity over the first seconds avoids start-up transients.
+    """
+
+    omega: np.ndarray
+    amplitude: np.ndarray
+    phase: np.ndarray
+    delta_omega: np.ndarray
+    ramp_duration: float = 0.0
+    wavenumber: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        for name in ("omega", "amplitude", "phase", "delta_omega"):
+            object.__setattr__(self, name, np.atleast_1d(np.asarray(getattr(self, name), dtype=float)))
+        n = self.omega.size
+        if not all(getattr(self, a).size == n for a in ("amplitude", "phase", "delta_omega")):
+            raise ValueError("omega, amplitude, phase and delta_omega must have the same length")
+        if np.any(self.omega <= 0):
+            raise ValueError("wave frequencies must be > 0")
+        if self.ramp_duration < 0:
+            raise ValueError(f"ramp_duration = {self.ramp_duration!r}: expected >= 0 s")
+        object.__setattr__(self, "wavenumber", deep_water_wavenumber(self.omega))
+
+    def __len__(self):
+        return self.omega.size
+
+    def encounter_frequency(self, speed):
+        """w_e,i = w_i + k_i U [rad/s] in head seas."""
+        return self.omega + self.wavenumber * speed
+
+    def ramp(self, t):
+        """Cosine ramp factor in [0, 1] at time(s) t [s]."""
+        t = np.asarray(t, dtype=float)
+        if self.ramp_duration <= 0:
+            return np.ones_like(t)
+        s = np.clip(t / self.ramp_duration, 0.0, 1.0)
+        return 0.5 * (1.0 - np.cos(math.pi * s))
+
+    def complex_amplitudes(self, x=0.0):
+        """c_i such that eta(x, t) = Re sum_i c_i exp(i w_e,i t) at ship-fixed x [m] (e^{+iwt})."""
+        return self.amplitude * np.exp(1j * (self.wavenumber * float(x) + self.phase))
+
+    def _sum(self, t, c, speed):
+        t = np.asarray(t, dtype=float)
+        return np.real(np.exp(1j * t[..., None] * self.encounter_frequency(speed)) @ c)
+
+    def elevation(self, t, x=0.0, speed=0.0, ramped=True):
+        """Incident wave elevation [m] at ship-fixed x [m] and time(s) t [s]."""
+        eta = self._sum(t, self.complex_amplitudes(x), speed)
+        return eta * self.ramp(t) if ramped else eta
+
+    def vertical_velocity(self, t, x=0.0, z=0.0, speed=0.0, ramped=True):
+        """Incident vertical orbital velocity [m/s] at ship-fixed (x, z), z <= 0.
+
+        Component by component the earth-frame time derivative of the
+        elevation above the point times e^{kz}: amplitude w a e^{kz} with the
+        absolute frequency w, phase advancing at the encounter frequency.
+        """
+        if np.any(np.asarray(z) > 0):
+            raise ValueError(f"z = {z!r}: the orbital velocity is defined below the calm waterline (z <= 0)")
+        c = self.complex_amplitudes(x) * (1j * self.omega * np.exp(self.wavenumber * z))
+        w = self._sum(t, c, speed)
+        return w * self.ramp(t) if ramped else w
+
+    def spectral_moment(self, order, speed=None):
+        """Discrete spectral moment m_n = sum_i a_i^2/2 w^n (w_e^n when ``speed`` is given)."""
+        freq = self.omega if speed is None else self.encounter_frequency(speed)
+        return float(np.sum(0.5 * self.amplitude**2 * freq**order))
+
+    def repeat_period(self):
+        """Time after which the realisation repeats exactly [s]; inf when the frequencies are incommensurate.
+
+        A grid of multiples of dw repeats after 2 pi / dw (and an equally
+        spaced grid with an offset repeats its envelope after the same time).
+        """
+        if self.omega.size < 2:
+            return 2 * math.pi / self.omega[0]
+        d = np.min(np.diff(np.sort(self.omega)))
+        ratio = self.omega / d
+        if np.allclose(ratio, np.round(ratio), rtol=0, atol=1e-9 * ratio.max()):
+            return 2 * math.pi / d
+        return math.inf
+
+
+@dataclass(frozen=True)
+class SeaState:
+    """An irregular long-crested head sea: a spectrum and how it is discretised.
+
+    The realisation is fully determined by (spectrum, Hs, Tp, gamma,
+    n_components, seed, cut-offs): frequencies are jittered inside equal bins
+    between ``omega_min_factor`` and ``omega_max_factor`` times the peak
+    frequency, so the record does not repeat; amplitudes are
+    a_i = sqrt(2 S(w_i) dw) rescaled so that 4 sqrt(m0) = Hs exactly on the
+    discrete grid; phases are uniform in [0, 2 pi) from ``seed``.
+    The upper cut-off default (5 w_p) is well above the peak because the
+    wing's inflow spectrum weights S(w) by w_e^2.
+    """
+
+    spectrum: WaveSpectrum = field(default_factory=WaveSpectrum)
+    n_components: int = 200
+    seed: int = 1
+    ramp_duration: float = 20.0  # s
+    omega_min_factor: float = 0.5
+    omega_max_factor: float = 5.0
+
+    def __post_init__(self):
+        if not isinstance(self.n_components, int) or self.n_components < 1:
+            raise ValueError(f"n_components = {self.n_components!r}: expected an integer >= 1")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed = {self.seed!r}: expected an integer >= 0")
+        if not (0 < self.omega_min_factor < 1 < self.omega_max_factor):
+            raise ValueError(
+                f"omega_min_factor = {self.omega_min_factor!r}, omega_max_factor = {self.omega_max_factor!r}:"
+                " expected 0 < min < 1 < max (multiples of the peak frequency)")
+        if self.ramp_duration < 0:
+            raise ValueError(f"ramp_duration = {self.ramp_duration!r}: expected >= 0 s")
+
+    @classmethod
+    def from_parameters(cls, spectrum="jonswap", hs=5.0, tp=11.0, gamma=3.3, n_components=200, seed=1,
+                        ramp_duration=20.0, omega_min_factor=0.5, omega_max_factor=5.0):
+        """The flat parameter list every unit receives (FMU parameters, scenario keys)."""
+        return cls(WaveSpectrum(spectrum, float(hs), float(tp), float(gamma)), int(n_components), int(seed),
+                   float(ramp_duration), float(omega_min_factor), float(omega_max_factor))
+
+    @property
+    def omega_range(self):
+        wp = self.spectrum.peak_frequency
+        return self.omega_min_factor * wp, self.omega_max_factor * wp
+
+    def components(self) -> WaveComponents:
+        rng = np.random.default_rng(self.seed)
+        lo, hi = self.omega_range
+        n = self.n_components
+        edges = np.linspace(lo, hi, n + 1)
+        dw = np.diff(edges)
+        omega = edges[:-1] + rng.uniform(0.0, 1.0, n) * dw
+        phase = rng.uniform(0.0, 2.0 * math.pi, n)
+        amplitude = np.sqrt(2.0 * self.spectrum.density(omega) * dw)
+        m0_target = self.spectrum.significant_wave_height**2 / 16.0
+        amplitude *= math.sqrt(m0_target / np.sum(0.5 * amplitude**2))
+        return WaveComponents(omega, amplitude, phase, dw, self.ramp_duration)
+
+
+@dataclass(frozen=True)
+class RegularWave:
+    """A regular head wave of height H [m] and frequency w [rad/s] (or wavelength)."""
+
+    height: float
+    omega: float
+    phase: float = 0.0
+    ramp_duration: float = 20.0
+
+    def __post_init__(self):
+        _check_positive("height", self.height)
+        _check_positive("omega", self.omega)
+
+    @classmethod
+    def from_wavelength(cls, height, wavelength, phase=0.0, ramp_duration=20.0):
+        _check_positive("wavelength", wavelength)
+        return cls(height, math.sqrt(2 * math.pi * GRAVITY / wavelength), phase, ramp_duration)
+
+    @property
+    def wavelength(self):
+        return 2 * math.pi * GRAVITY / self.omega**2
+
+    def components(self) -> WaveComponents:
+        return WaveComponents([self.omega], [self.height / 2.0], [self.phase], [0.0], self.ramp_duration)

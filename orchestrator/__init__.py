@@ -1,0 +1,1 @@
+"""The co-simulation master, scenarios, results, statistics, plots and the command line."""

@@ -1,0 +1,175 @@
+"""The ``flapfoil`` command line.
+
+Errors a user can cause (bad arguments, missing files, values out of range)
+are printed as one clear line and exit with status 2; nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+class UserError(Exception):
+    """An error in what the user asked for: printed without a traceback, exit status 2."""
+
+
+def _hull(args):
+    from flapfoil.models.hull_geometry import load_hull
+
+    return load_hull(getattr(args, "hull", None))
+
+
+def _database_for(hull, path=None):
+    from flapfoil.models.hydrodynamic_database import default_database_path, load_database
+
+    path = Path(path) if path else default_database_path(hull.name)
+    if not path.is_file():
+        raise UserError(f"hydrodynamic database {str(path)!r} not found; build it with "
+                        f"`flapfoil hydro build --hull {hull.name} --out {path}`")
+    return load_database(path)
+
+
+def cmd_hull_info(args):
+    hull = _hull(args)
+    info = hull.hydrostatics()
+    if args.json:
+        print(json.dumps(info, indent=2))
+    else:
+        width = max(len(k) for k in info)
+        for k, v in info.items():
+            print(f"{k:<{width}}  {v:.6g}" if isinstance(v, float) else f"{k:<{width}}  {v}")
+    return 0
+
+
+def _parse_list(text, name):
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UserError(f"--{name} = {text!r}: expected comma-separated numbers") from None
+
+
+def cmd_hydro_build(args):
+    from flapfoil.models.constants import KNOT, speed_from_froude
+    from flapfoil.models.hydrodynamic_database import (build_database, default_database_path, default_speeds,
+                                                       default_wave_frequencies, save_database)
+    from flapfoil.models.hull_geometry import load_hull
+
+    hull = load_hull(args.hull)
+    if args.speeds_kn:
+        speeds = [u * KNOT for u in _parse_list(args.speeds_kn, "speeds-kn")]
+    elif args.froude:
+        speeds = [speed_from_froude(f, hull.length) for f in _parse_list(args.froude, "froude")]
+    else:
+        speeds = default_speeds(hull.length)
+    omegas = default_wave_frequencies(hull.length, args.n_omega)
+    out = Path(args.out) if args.out else default_database_path(hull.name)
+    ds = build_database(hull, omegas, speeds, treatment=args.treatment, progress=not args.quiet)
+    save_database(ds, out)
+    print(f"wrote {out} ({len(speeds)} speeds x {len(omegas)} frequencies, {hull.mesh.nb_faces} panels, "
+          f"treatment {args.treatment})")
+    return 0
+
+
+def cmd_rao(args):
+    from flapfoil.models.constants import GRAVITY, froude_number
+    from flapfoil.models.seakeeping import response_amplitude_operators
+
+    from .plots import plot_raos
+
+    hull = _hull(args)
+    db = _database_for(hull, args.database)
+    speeds = db.speeds
+    if args.froude:
+        wanted = _parse_list(args.froude, "froude")
+        chosen = []
+        for fn in wanted:
+            fns = np.array([froude_number(u, hull.length) for u in speeds])
+            i = int(np.argmin(np.abs(fns - fn)))
+            if abs(fns[i] - fn) > 0.01:
+                raise UserError(f"--froude {fn}: no stored speed within 0.01; the database has Fn = "
+                                f"{', '.join(f'{f:.3f}' for f in fns)}")
+            chosen.append(speeds[i])
+    else:
+        chosen = speeds
+    # A, B and F_exc are smooth in omega: evaluate the RAOs on a fine grid inside the database's range
+    w = db.omega
+    fine = np.sqrt(2 * np.pi * GRAVITY / (np.linspace(0.3, 3.5, 321) * hull.length))
+    fine = np.sort(fine[(fine >= w[0]) & (fine <= w[-1])])
+    raos = [response_amplitude_operators(db, u, fine, length=hull.length) for u in chosen]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    png = plot_raos(raos, out / "rao.png", title=f"{hull.name}: head-sea RAOs ({db.dataset.attrs.get('forward_speed_treatment', '')} speed treatment)")
+    rows = ["froude_number,speed_m_s,omega_rad_s,encounter_omega_rad_s,lambda_over_L,heave_rao,pitch_rao_over_k"]
+    for r in raos:
+        for j in range(r.sizes["omega"]):
+            rows.append(",".join(f"{v:.6g}" for v in (r.attrs["froude_number"], r.attrs["forward_speed_m_s"],
+                                                      r.omega.values[j], r.encounter_omega.values[j],
+                                                      r.lambda_over_L.values[j], r.heave_rao.values[j],
+                                                      r.pitch_rao.values[j])))
+    csv = out / "rao.csv"
+    csv.write_text("\n".join(rows) + "\n")
+    print(f"wrote {png} and {csv}")
+    return 0
+
+
+def cmd_hydro_validate(args):
+    from flapfoil.models.validation import markdown_tables, wigley_comparisons
+
+    print(markdown_tables(wigley_comparisons(args.n_length, args.n_depth, args.data_dir)), end="")
+    return 0
+
+
+def build_parser():
+    p = argparse.ArgumentParser(prog="flapfoil", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    hull = sub.add_parser("hull", help="hull geometry and hydrostatics").add_subparsers(dest="hull_command", required=True)
+    info = hull.add_parser("info", help="hydrostatics of a hull computed from its mesh")
+    info.add_argument("--hull", default=None, help="built-in hull name (paper_ship, wigley_III, wigley_IV) or mesh file")
+    info.add_argument("--json", action="store_true", help="print JSON with SI keys")
+    info.set_defaults(func=cmd_hull_info)
+
+    hydro = sub.add_parser("hydro", help="hydrodynamic database").add_subparsers(dest="hydro_command", required=True)
+    build = hydro.add_parser("build", help="solve the BEM problems (Capytaine) and write the NetCDF database")
+    build.add_argument("--hull", default=None)
+    build.add_argument("--treatment", default="strip", choices=["strip", "capytaine"],
+                       help="forward-speed treatment (default strip: see docs/hull_pipeline.md)")
+    build.add_argument("--speeds-kn", default=None, help="comma-separated speeds in knots")
+    build.add_argument("--froude", default=None, help="comma-separated Froude numbers")
+    build.add_argument("--n-omega", type=int, default=80, help="number of wave frequencies")
+    build.add_argument("--out", default=None, help="NetCDF path (default: the hull's database in models/data/)")
+    build.add_argument("--quiet", action="store_true", help="no progress bar")
+    build.set_defaults(func=cmd_hydro_build)
+
+    val = hydro.add_parser("validate", help="compare the BEM pipeline with Journee's Wigley experiments (Markdown)")
+    val.add_argument("--n-length", type=int, default=40, help="panels along the half length")
+    val.add_argument("--n-depth", type=int, default=8, help="panels down the draught")
+    val.add_argument("--data-dir", default=None, help="published data folder (default ../shared/data)")
+    val.set_defaults(func=cmd_hydro_validate)
+
+    rao = sub.add_parser("rao", help="frequency-domain heave and pitch RAOs: PNG like the paper's Fig. 2 and a CSV")
+    rao.add_argument("--hull", default=None)
+    rao.add_argument("--database", default=None, help="NetCDF database (default: the hull's committed one)")
+    rao.add_argument("--froude", default="0,0.1,0.2,0.25,0.3", help="comma-separated Froude numbers to plot")
+    rao.add_argument("--out", default="results/rao", help="output directory")
+    rao.set_defaults(func=cmd_rao)
+    return p
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (UserError, ValueError, FileNotFoundError) as err:
+        print(f"flapfoil: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
