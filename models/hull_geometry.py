@@ -119,6 +119,29 @@ class HullForm:
         return cpt.ReflectionSymmetricMesh(half, plane="xOz", name=name or self.name)
 
 
+    def lid_mesh(self, n_length=40, n_beam=6, depth_fraction=0.1, name=None):
+        """Interior lid (irregular-frequency removal) covering the section of the hull at z = -0.1 T.
+
+        Capytaine's generic ``generate_lid`` covers only the rectangles that fit inside
+        the waterline (about 60 % of this kind of waterplane), which leaves the
+        irregular frequencies in; the form knows its waterline, so the lid follows it.
+        At 0.02 T below the surface a spurious peak remained in the paper ship's
+        heave damping near w = 3.3 rad/s; at 0 and at 0.1 T it is gone.
+        """
+        import capytaine as cpt
+
+        z = -depth_fraction * self.draught
+        xi = -np.cos(np.linspace(0.0, math.pi, n_length + 1))
+        x = 0.5 * self.length * xi
+        y_edge = np.clip(0.5 * self.beam * self.halfbreadth(xi, depth_fraction), 0.0, None)
+        frac = np.linspace(0.0, 1.0, n_beam + 1)
+        vertices = np.array([(x[i], frac[j] * y_edge[i], z) for j in range(n_beam + 1) for i in range(n_length + 1)])
+        faces = [(j * (n_length + 1) + i, j * (n_length + 1) + i + 1, (j + 1) * (n_length + 1) + i + 1,
+                  (j + 1) * (n_length + 1) + i) for j in range(n_beam) for i in range(n_length)]
+        half = cpt.Mesh(vertices, np.array(faces), name=f"{name or self.name}_lid_half", auto_check=False)
+        return cpt.ReflectionSymmetricMesh(half, plane="xOz", name=f"{name or self.name}_lid")
+
+
 def wigley_form(length=3.0, beam=0.3, draught=0.1875, a=0.0, name=None) -> HullForm:
     """Journee (1992): y = B/2 [(1 - zeta^2)(1 - xi^2)(1 + 0.2 xi^2) + a zeta^2 (1 - zeta^8)(1 - xi^2)^4]."""
 
@@ -230,6 +253,7 @@ class Hull:
     rho: float = RHO_SEA_WATER
     rotation_centre: tuple | None = None
     description: str = ""
+    lid: object = field(default=None, repr=False)  # interior lid mesh for BEM, if the form provides one
 
     def __post_init__(self):
         for key in ("length", "beam", "draught", "pitch_radius_of_gyration", "rho"):
@@ -346,7 +370,7 @@ def wigley_hull(model="III", length=3.0, n_length=40, n_depth=8, kg=0.17,
     draught = 0.1875 * scale
     form = wigley_form(length, beam, draught, a, name=f"wigley_{model}")
     mesh = form.mesh(n_length, n_depth)
-    return Hull(name=f"wigley_{model}", mesh=mesh, length=length, beam=beam, draught=draught, lcg=0.0,
+    return Hull(name=f"wigley_{model}", mesh=mesh, lid=form.lid_mesh(n_length, max(2, n_depth // 2)), length=length, beam=beam, draught=draught, lcg=0.0,
                 vcg=kg * scale - draught, pitch_radius_of_gyration=radius_of_gyration_fraction * length, rho=rho,
                 description=f"Wigley {model} (Journee 1992), L = {length:g} m")
 
@@ -360,7 +384,7 @@ def default_hull(n_length=50, n_depth=10) -> Hull:
     form = series60_like_form(p["length_m"], p["beam_m"], p["draught_m"])
     mesh = form.mesh(n_length, n_depth, name="paper_ship")
     lcb = float(mesh.center_of_buoyancy[0])  # XG = LCB of the mesh, so the ship floats level
-    return Hull(name="paper_ship", mesh=mesh, length=p["length_m"], beam=p["beam_m"], draught=p["draught_m"],
+    return Hull(name="paper_ship", mesh=mesh, lid=form.lid_mesh(n_length, n_depth // 2 + 1), length=p["length_m"], beam=p["beam_m"], draught=p["draught_m"],
                 lcg=lcb, vcg=p["kg_m"] - p["draught_m"], pitch_radius_of_gyration=0.23 * p["length_m"],
                 rho=RHO_SEA_WATER,
                 description="Belibassakis (2015) 50 m ship: Series-60-like parametric form, sea water")

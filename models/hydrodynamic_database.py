@@ -66,7 +66,7 @@ def _body_with_lid(hull: Hull):
     import capytaine as cpt
 
     body = hull.floating_body
-    lid = body.mesh.generate_lid(z=-0.02 * hull.draught)
+    lid = hull.lid if hull.lid is not None else body.mesh.generate_lid(z=-0.02 * hull.draught)
     if lid.nb_faces == 0:  # too coarse a mesh for a lid: irregular frequencies are then above its range anyway
         return body
     lidded = cpt.FloatingBody(mesh=body.mesh, dofs=body.dofs, lid_mesh=lid, center_of_mass=body.center_of_mass,

@@ -124,6 +124,52 @@ def cmd_hydro_validate(args):
     return 0
 
 
+def cmd_hull_fit(args):
+    from flapfoil.models.constants import KNOT
+    from flapfoil.models.radiation_fit import fit_hull, save_fits
+
+    from .plots import plot_radiation_fit
+
+    hull = _hull(args)
+    db = _database_for(hull, args.database)
+    speed = args.speed_kn * KNOT
+    speeds = db.speeds
+    i = int(np.argmin(np.abs(speeds - speed)))
+    if abs(speeds[i] - speed) > 0.01 * KNOT:
+        raise UserError(f"--speed-kn {args.speed_kn}: not a speed of the database {db.source!r}; expected one of "
+                        f"{', '.join(f'{u / KNOT:.2f}' for u in speeds)} kn")
+    fit = fit_hull(db, speeds[i], tolerance=args.tolerance)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"{hull.name}_fit_{args.speed_kn:g}kn"
+    path = save_fits([fit], out / f"{stem}.json")
+    we, A, B = db.radiation(speeds[i])
+    png = plot_radiation_fit(fit, we, A, B, out / f"{stem}.png")
+    r = fit.report
+    print(f"{hull.name} at {args.speed_kn:g} kn ({speeds[i]:.4f} m/s): {r['states']} memory states, "
+          f"band {r['band_rad_s'][0]:.3f}-{r['band_rad_s'][1]:.3f} rad/s")
+    for key, e in r["entries"].items():
+        print(f"  {key:<12} {e['states']:>2} states  error {100 * e['relative_error']:.2f} %  K(0) = {e['K0']:.4g}")
+    print(f"  max |A - A_fit|/max|A| = {max(map(max, r['added_mass_relative_error'])):.4f}, "
+          f"max |B - B_fit|/max|B| = {max(map(max, r['damping_relative_error'])):.4f}")
+    print(f"  stable: max Re(pole) = {r['max_pole_real_part']:.4g} rad/s; passive over band: {r['passive_over_band']} "
+          f"(min eigenvalue of Herm K = {r['passivity_min_eig_hermitian_K']:.4g}, "
+          f"{r['passivity_min_eig_relative']:+.2e} of max |K|)")
+    print(f"wrote {path} and {png}")
+    return 0
+
+
+def cmd_fmu_build(args):
+    from flapfoil.fmus.build import UNITS, build_fmu
+
+    units = [u.strip() for u in args.units.split(",")] if args.units else list(UNITS)
+    for u in units:
+        if u not in UNITS:
+            raise UserError(f"--units {u!r}: expected some of {', '.join(UNITS)}")
+        print(f"wrote {build_fmu(u, args.out)}")
+    return 0
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="flapfoil", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -133,6 +179,20 @@ def build_parser():
     info.add_argument("--hull", default=None, help="built-in hull name (paper_ship, wigley_III, wigley_IV) or mesh file")
     info.add_argument("--json", action="store_true", help="print JSON with SI keys")
     info.set_defaults(func=cmd_hull_info)
+
+    fit = hull.add_parser("fit", help="state-space fit of the radiation memory at one speed (JSON + PNG)")
+    fit.add_argument("--hull", default=None)
+    fit.add_argument("--database", default=None)
+    fit.add_argument("--speed-kn", type=float, required=True, help="forward speed in knots (a database speed)")
+    fit.add_argument("--tolerance", type=float, default=0.005, help="target relative fit error per entry")
+    fit.add_argument("--out", default="results/fit", help="output directory")
+    fit.set_defaults(func=cmd_hull_fit)
+
+    fmu = sub.add_parser("fmu", help="FMI 2.0 co-simulation units").add_subparsers(dest="fmu_command", required=True)
+    fb = fmu.add_parser("build", help="build the FMUs (pythonfmu)")
+    fb.add_argument("--out", default="build/fmus", help="output directory")
+    fb.add_argument("--units", default=None, help="comma-separated units (default: all)")
+    fb.set_defaults(func=cmd_fmu_build)
 
     hydro = sub.add_parser("hydro", help="hydrodynamic database").add_subparsers(dest="hydro_command", required=True)
     build = hydro.add_parser("build", help="solve the BEM problems (Capytaine) and write the NetCDF database")

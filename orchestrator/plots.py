@@ -43,3 +43,34 @@ def plot_raos(raos, path, title="", overlay=None, overlay_label="with wing"):
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return Path(path)
+
+
+def plot_radiation_fit(fit, omega_e, added_mass, damping, path):
+    """Fitted vs BEM A(w_e) and B(w_e), the four heave-pitch entries (DESIGN.md: the state-space fit)."""
+    import numpy as np
+
+    w = np.asarray(omega_e)
+    fine = np.linspace(w.min(), w.max(), 600)
+    a_fit, b_fit = fit.added_mass_and_damping(fine)
+    names = ("Heave", "Pitch")
+    fig, axes = plt.subplots(2, 4, figsize=(15, 6.5), constrained_layout=True)
+    for n, (i, j) in enumerate(((0, 0), (0, 1), (1, 0), (1, 1))):
+        ax_a, ax_b = axes[0, n], axes[1, n]
+        ax_a.plot(w, added_mass[:, i, j], "o", ms=3, label="BEM")
+        ax_a.plot(fine, a_fit[:, i, j], "-", label=f"fit ({fit.report['entries'][f'{names[i]}-{names[j]}']['states']} states)")
+        ax_a.axhline(fit.added_mass_infinite[i, j], color="grey", lw=0.8, ls=":", label=r"$A_\infty$")
+        ax_b.plot(w, damping[:, i, j], "o", ms=3)
+        ax_b.plot(fine, b_fit[:, i, j], "-")
+        ax_a.set_title(f"{names[i]}-{names[j]}")
+        ax_b.set_xlabel(r"encounter frequency $\omega_e$ [rad/s]")
+        for ax in (ax_a, ax_b):
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].set_ylabel("added mass A")
+    axes[1, 0].set_ylabel("damping B")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"{fit.hull}: radiation state-space fit at U = {fit.speed:.3f} m/s "
+                 f"({fit.report['states']} memory states)")
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

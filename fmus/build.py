@@ -1,0 +1,177 @@
+"""Build the flapfoil FMUs (pythonfmu, FMI 2.0 co-simulation).
+
+Each FMU embeds the ``models/`` modules it needs, numpy-only, as a package
+whose name carries the content hash of those sources (``flapfoil_hull_3fa9c0d21e``):
+pythonfmu puts every FMU's resources on one ``sys.path`` and all FMUs in a
+process share ``sys.modules``, so two FMUs built from different code must
+not share a module name, and nothing may be called plain ``models``.
+
+After pythonfmu writes the archive, the model description is completed:
+units (pythonfmu has none), ``<InitialUnknowns>`` (pythonfmu omits it, which
+``fmpy.validate_fmu`` reports), output dependencies (the hull has no direct
+feedthrough), and the generation tool.  FMUs are built with
+``needsExecutionTool="false"`` and FMU-state support.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import shutil
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from flapfoil import __version__
+
+FMUS_DIR = Path(__file__).resolve().parent
+MODELS_DIR = FMUS_DIR.parent / "models"
+PLACEHOLDER = "_flapfoil_embedded"
+
+
+@dataclass(frozen=True)
+class UnitSpec:
+    name: str  # short name used in module names
+    template: str  # slave script in fmus/
+    class_name: str  # pythonfmu class = modelIdentifier
+    models: tuple  # models/ modules embedded
+    direct_feedthrough: bool
+
+
+UNITS = {
+    "hull": UnitSpec("hull", "hull_slave.py", "Hull", ("constants.py", "waves.py", "hull_time_domain.py"), False),
+}
+
+
+def source_hash(spec: UnitSpec, models_dir=MODELS_DIR, fmus_dir=FMUS_DIR) -> str:
+    """Content hash of everything whose code runs inside the FMU."""
+    h = hashlib.sha256()
+    for path in [Path(fmus_dir) / spec.template, Path(fmus_dir) / "fmu_support.py"] + \
+            [Path(models_dir) / m for m in spec.models]:
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:10]
+
+
+def _hull_data_sets(hulls, models_dir):
+    """Fit every stored speed of each hull's committed database (what the Hull FMU embeds)."""
+    from flapfoil.models.hydrodynamic_database import load_database
+    from flapfoil.models.radiation_fit import fit_all_speeds
+
+    sets = {}
+    for hull in hulls:
+        path = Path(models_dir) / "data" / f"{hull}_hydrodynamics.nc"
+        sets[hull] = fit_all_speeds(load_database(path))
+    return sets
+
+
+def build_fmu(unit: str, out_dir, *, hulls=("paper_ship",), models_dir=MODELS_DIR, fmus_dir=FMUS_DIR,
+              hull_fits=None) -> Path:
+    """Build one unit's FMU into ``out_dir``; returns the .fmu path."""
+    from pythonfmu.builder import FmuBuilder
+
+    from flapfoil.models.radiation_fit import save_fits
+
+    spec = UNITS[unit]
+    digest = source_hash(spec, models_dir, fmus_dir)
+    package = f"flapfoil_{spec.name}_{digest}"
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="flapfoil_fmu_") as tmp:
+        tmp = Path(tmp)
+        src = tmp / "src"
+        pkg = src / package
+        pkg.mkdir(parents=True)
+        (pkg / "__init__.py").write_text(f'"""flapfoil {spec.name} unit, embedded sources {digest}."""\n')
+        for m in spec.models:
+            shutil.copy2(Path(models_dir) / m, pkg / m)
+        shutil.copy2(Path(fmus_dir) / "fmu_support.py", pkg / "fmu_support.py")
+        script = src / f"{package}_slave.py"
+        script.write_text((Path(fmus_dir) / spec.template).read_text().replace(PLACEHOLDER, package))
+        project = [pkg]
+        if unit == "hull":
+            data = src / "hulls"
+            data.mkdir()
+            fits = hull_fits if hull_fits is not None else _hull_data_sets(hulls, models_dir)
+            for name, f in fits.items():
+                save_fits(f, data / f"{name}.json")
+            project.append(data)
+        built = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=project,
+                                     needsExecutionTool=False, canGetAndSetFMUstate=True,
+                                     canSerializeFMUstate=True)
+        target = out_dir / f"{spec.class_name}.fmu"
+        _complete_model_description(built, target, spec, digest)
+    return target
+
+
+def _complete_model_description(src_fmu: Path, dst_fmu: Path, spec: UnitSpec, digest: str):
+    import importlib
+
+    support = importlib.import_module("flapfoil.fmus.fmu_support")
+    with zipfile.ZipFile(src_fmu) as zin:
+        md = ET.fromstring(zin.read("modelDescription.xml"))
+        units_of = _units_by_variable(zin, spec)
+        md.set("generationTool", f"flapfoil {__version__} (pythonfmu), embedded sources {digest}")
+        # UnitDefinitions follow CoSimulation (FMI 2.0 schema order)
+        used = sorted({u for u in units_of.values()})
+        unit_defs = ET.Element("UnitDefinitions")
+        for u in used:
+            el = ET.SubElement(unit_defs, "Unit", name=u)
+            exps = support.UNITS[u]
+            if exps:
+                ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in exps.items()})
+        md.insert(list(md).index(md.find("CoSimulation")) + 1, unit_defs)
+        variables = md.find("ModelVariables")
+        outputs = []
+        for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+            real = sv.find("Real")
+            if real is not None and sv.get("name") in units_of:
+                real.set("unit", units_of[sv.get("name")])
+            if sv.get("causality") == "output":
+                outputs.append(index)
+        structure = md.find("ModelStructure")
+        for child in list(structure):
+            structure.remove(child)
+        if outputs:
+            out_el = ET.SubElement(structure, "Outputs")
+            init_el = ET.SubElement(structure, "InitialUnknowns")
+            for i in outputs:
+                attrs = {"index": str(i)}
+                if not spec.direct_feedthrough:
+                    attrs["dependencies"] = ""
+                ET.SubElement(out_el, "Unknown", attrs)
+                ET.SubElement(init_el, "Unknown", {"index": str(i)})
+        buf = io.BytesIO()
+        ET.ElementTree(md).write(buf, encoding="UTF-8", xml_declaration=True)
+        tmp_dst = dst_fmu.with_suffix(".fmu.tmp")
+        with zipfile.ZipFile(tmp_dst, "w", zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                data = buf.getvalue() if item.filename == "modelDescription.xml" else zin.read(item.filename)
+                zout.writestr(item.filename, data)
+    tmp_dst.replace(dst_fmu)
+
+
+def _units_by_variable(zin: zipfile.ZipFile, spec: UnitSpec):
+    """Instantiate the slave once (as pythonfmu did) to read the units it declares."""
+    with tempfile.TemporaryDirectory(prefix="flapfoil_units_") as tmp:
+        zin.extractall(tmp)
+        resources = Path(tmp) / "resources"
+        module = (resources / "slavemodule.txt").read_text().strip()
+        import importlib.util
+        import sys
+
+        sys.path.insert(0, str(resources))
+        try:
+            mod_spec = importlib.util.spec_from_file_location(module, resources / f"{module}.py")
+            mod = importlib.util.module_from_spec(mod_spec)
+            mod_spec.loader.exec_module(mod)
+            instance = getattr(mod, spec.class_name)(instance_name="units", resources=str(resources))
+            return dict(instance.units)
+        finally:
+            sys.path.remove(str(resources))
+
+
+def build_all(out_dir, units=None, **kwargs):
+    return [build_fmu(u, out_dir, **kwargs) for u in (units or UNITS)]

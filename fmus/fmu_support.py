@@ -1,0 +1,93 @@
+"""What every flapfoil slave shares: declaring variables with units, and full FMU state.
+
+Embedded in each FMU next to the models it wraps (numpy and the FMU's own
+copy of pythonfmu only).  Units and descriptions are declared here and
+written into modelDescription.xml by :mod:`build` (pythonfmu has no unit
+attribute of its own).
+"""
+
+from __future__ import annotations
+
+import json
+import traceback
+
+from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real, String
+
+UNITS = {
+    # name: (kg, m, s, rad) exponents, FMI BaseUnit style
+    "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1}, "rad/s": {"rad": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2}, "rad/s2": {"rad": 1, "s": -2}, "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3}, "1": {}, "m2": {"m": 2},
+}
+
+_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
+              "output": Fmi2Causality.output, "local": Fmi2Causality.local}
+
+
+class SlaveSupport:
+    """Mixin for pythonfmu slaves: ``declare`` a variable bound to an attribute of the same name."""
+
+    def _init_support(self):
+        self.units = {}
+        self.internal_state_names = []
+
+    def declare(self, name, causality, description, unit="1", start=0.0, kind="real", tunable=False):
+        setattr(self, name, start)
+        if kind == "real":
+            cls = Real
+        elif kind == "integer":
+            cls = Integer
+        else:
+            cls = String
+        if causality == "parameter":
+            variability = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
+        elif kind == "real":
+            variability = Fmi2Variability.continuous
+        else:
+            variability = Fmi2Variability.discrete
+        needs_setter = causality in ("parameter", "input")
+        self.register_variable(cls(name, causality=_CAUSALITY[causality], variability=variability,
+                                   description=description,
+                                   getter=lambda n=name: getattr(self, n),
+                                   setter=(lambda v, n=name: setattr(self, n, v)) if needs_setter else None))
+        if kind == "real":
+            self.units[name] = unit
+
+    # FMU state: the registered variables *and* the internal state the models hold
+    def _get_fmu_state(self):
+        state = {v.name: v.getter() for v in self.vars.values()}
+        state["__internal__"] = self.internal_state()
+        return state
+
+    def _set_fmu_state(self, state):
+        for v in self.vars.values():
+            if v.name in state and v.setter is not None:
+                v.setter(state[v.name])
+            elif v.name in state:
+                setattr(self, v.name, state[v.name])
+        self.restore_internal_state(state.get("__internal__", {}))
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return json.dumps(state).encode("utf-8")  # floats round-trip exactly through repr
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        return json.loads(data.decode("utf-8"))
+
+    def internal_state(self):
+        return {}
+
+    def restore_internal_state(self, internal):
+        pass
+
+    def fail(self, what, time, err):
+        """Log the full traceback (pythonfmu passes only the repr to the master) and re-raise with context."""
+        tb = traceback.format_exc()
+        try:
+            self.log(f"{self.modelName} ({self.instance_name}) failed in {what} at t = {time:.6g} s:\n{tb}",
+                     debug=False)
+        except Exception:
+            pass
+        raise RuntimeError(f"{self.modelName} unit {self.instance_name!r}, {what} at t = {time:.6g} s: "
+                           f"{type(err).__name__}: {err}") from err

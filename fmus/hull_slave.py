@@ -1,0 +1,114 @@
+"""Hull FMU: heave and pitch of the ship in head seas (Cummins' equation, fitted radiation memory).
+
+Thin: FMI variables <-> models.hull_time_domain.  The build replaces the
+package name ``_flapfoil_embedded`` by a name unique to this code's content
+hash, so FMUs built from different code never share modules in one process.
+"""
+
+import json
+import os
+
+import numpy as np
+from pythonfmu import DefaultExperiment, Fmi2Slave
+
+from _flapfoil_embedded import fmu_support, hull_time_domain, waves
+
+SEA_KINDS = {0: "calm", 1: "jonswap", 2: "pierson-moskowitz", 3: "regular"}
+
+
+class Hull(fmu_support.SlaveSupport, Fmi2Slave):
+    author = "flapfoil"
+    description = ("Ship heave and pitch in long-crested head seas: Cummins' equation with a state-space fit "
+                   "of the radiation memory. Axes x forward, z up; pitch positive bow down, about the rotation centre.")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.05)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._init_support()
+        d = self.declare
+        d("hull_data_set", "parameter", "hull whose fitted model is used (embedded data sets: see resources/hulls)",
+          start="paper_ship", kind="string")
+        d("speed", "parameter", "ship forward speed U (must be one the hull data set was fitted at)", "m/s", 5.453111)
+        d("sea_state_kind", "parameter", "0 calm, 1 JONSWAP, 2 Pierson-Moskowitz (ITTC), 3 regular wave",
+          start=1, kind="integer")
+        d("significant_wave_height", "parameter", "Hs of the irregular sea", "m", 5.0)
+        d("peak_period", "parameter", "Tp of the irregular sea", "s", 11.0)
+        d("gamma", "parameter", "JONSWAP peak enhancement factor", "1", 3.3)
+        d("n_components", "parameter", "number of wave components", start=200, kind="integer")
+        d("seed", "parameter", "random seed of the wave phases and frequencies", start=1, kind="integer")
+        d("ramp_duration", "parameter", "cosine ramp of all wave forcing", "s", 20.0)
+        d("omega_min_factor", "parameter", "lowest wave frequency / peak frequency", "1", 0.5)
+        d("omega_max_factor", "parameter", "highest wave frequency / peak frequency", "1", 5.0)
+        d("regular_wave_height", "parameter", "height of the regular wave (sea_state_kind 3)", "m", 1.0)
+        d("regular_wave_frequency", "parameter", "absolute frequency of the regular wave", "rad/s", 0.8)
+        d("initial_heave", "parameter", "heave at t = 0 (free decay)", "m", 0.0)
+        d("initial_pitch", "parameter", "pitch at t = 0 (free decay)", "rad", 0.0)
+        d("external_heave_force", "input", "external vertical force on the hull, +z up", "N", 0.0)
+        d("external_pitch_moment", "input", "external pitch moment about the rotation centre, bow down +", "N.m", 0.0)
+        d("heave", "output", "heave of the rotation centre, +z up", "m", 0.0)
+        d("pitch", "output", "pitch, bow down +", "rad", 0.0)
+        d("heave_velocity", "output", "heave rate", "m/s", 0.0)
+        d("pitch_velocity", "output", "pitch rate", "rad/s", 0.0)
+        d("heave_acceleration", "output", "heave acceleration", "m/s2", 0.0)
+        d("pitch_acceleration", "output", "pitch acceleration", "rad/s2", 0.0)
+        d("wave_elevation", "output", "incident wave elevation at the origin (midship, calm waterline)", "m", 0.0)
+        d("rotation_centre_x", "output", "longitudinal position of the rotation centre from midship", "m", 0.0)
+        self._hull = None
+
+    def _data_sets(self):
+        return sorted(f[:-5] for f in os.listdir(os.path.join(self.resources, "hulls")) if f.endswith(".json"))
+
+    def _sea(self):
+        kind = SEA_KINDS.get(int(self.sea_state_kind))
+        if kind is None:
+            raise ValueError(f"sea_state_kind = {self.sea_state_kind}: expected 0, 1, 2 or 3")
+        if kind == "calm":
+            return waves.WaveComponents([1.0], [0.0], [0.0], [0.0], float(self.ramp_duration))
+        if kind == "regular":
+            return waves.RegularWave(float(self.regular_wave_height), float(self.regular_wave_frequency),
+                                     0.0, float(self.ramp_duration)).components()
+        return waves.SeaState.from_parameters(kind, self.significant_wave_height, self.peak_period, self.gamma,
+                                              int(self.n_components), int(self.seed), self.ramp_duration,
+                                              self.omega_min_factor, self.omega_max_factor).components()
+
+    def exit_initialization_mode(self):
+        try:
+            path = os.path.join(self.resources, "hulls", f"{self.hull_data_set}.json")
+            if not os.path.isfile(path):
+                raise ValueError(f"hull_data_set = {self.hull_data_set!r}: expected one of {self._data_sets()}")
+            with open(path) as fh:
+                fits = hull_time_domain.load_fits(json.load(fh))
+            model = hull_time_domain.CumminsModel(hull_time_domain.select_fit(fits, float(self.speed)))
+            self._hull = hull_time_domain.TimeDomainHull(model, self._sea())
+            self._hull.set_initial(float(self.initial_heave), float(self.initial_pitch))
+            self.rotation_centre_x = float(model.rotation_centre[0])
+            self._publish()
+        except Exception as err:
+            self.fail("exit_initialization_mode", 0.0, err)
+
+    def _publish(self):
+        h = self._hull
+        x = h.state
+        self.heave, self.pitch, self.heave_velocity, self.pitch_velocity = (float(v) for v in x[:4])
+        acc = h.accelerations()
+        self.heave_acceleration, self.pitch_acceleration = float(acc[0]), float(acc[1])
+        self.wave_elevation = h.wave_elevation(h.time)
+
+    def do_step(self, current_time, step_size):
+        try:
+            self._hull.step(current_time, step_size, (self.external_heave_force, self.external_pitch_moment))
+            self._publish()
+        except Exception as err:
+            self.fail("do_step", current_time, err)
+        return True
+
+    def internal_state(self):
+        if self._hull is None:
+            return {}
+        return {"x": self._hull.state.tolist(), "t": self._hull.time, "f": list(map(float, self._hull._external))}
+
+    def restore_internal_state(self, internal):
+        if internal and self._hull is not None:
+            self._hull.state = np.array(internal["x"], dtype=float)
+            self._hull.time = float(internal["t"])
+            self._hull._external = np.array(internal["f"], dtype=float)
