@@ -42,14 +42,22 @@ class UnitSpec:
 
 UNITS = {
     "hull": UnitSpec("hull", "hull_slave.py", "Hull", ("constants.py", "waves.py", "hull_time_domain.py"), False),
+    "wing": UnitSpec("wing", "wing_slave.py", "Wing", ("constants.py", "waves.py", "lift_curves.py", "wing.py"), True),
+    "controller": UnitSpec("controller", "controller_slave.py", "PitchController", ("controllers.py",), True),
+    "prescribed_motion": UnitSpec("prescribed_motion", "prescribed_motion_slave.py", "PrescribedMotion",
+                                  ("constants.py", "lift_curves.py", "wing.py", "tank.py"), False),
 }
+#: data files the embedded models read, relative to models/
+DATA_FILES = {"lift_curves.py": ("data/airfoils/naca0012_ladson1988_Re6e6_80grit.csv",
+                                 "data/airfoils/naca0012_sheldahl_klimas_Re360k.csv")}
 
 
 def source_hash(spec: UnitSpec, models_dir=MODELS_DIR, fmus_dir=FMUS_DIR) -> str:
     """Content hash of everything whose code runs inside the FMU."""
     h = hashlib.sha256()
+    data = [Path(models_dir) / f for m in spec.models for f in DATA_FILES.get(m, ())]
     for path in [Path(fmus_dir) / spec.template, Path(fmus_dir) / "fmu_support.py"] + \
-            [Path(models_dir) / m for m in spec.models]:
+            [Path(models_dir) / m for m in spec.models] + data:
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:10]
@@ -87,6 +95,9 @@ def build_fmu(unit: str, out_dir, *, hulls=("paper_ship",), models_dir=MODELS_DI
         (pkg / "__init__.py").write_text(f'"""flapfoil {spec.name} unit, embedded sources {digest}."""\n')
         for m in spec.models:
             shutil.copy2(Path(models_dir) / m, pkg / m)
+            for f in DATA_FILES.get(m, ()):
+                (pkg / f).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(Path(models_dir) / f, pkg / f)
         shutil.copy2(Path(fmus_dir) / "fmu_support.py", pkg / "fmu_support.py")
         script = src / f"{package}_slave.py"
         script.write_text((Path(fmus_dir) / spec.template).read_text().replace(PLACEHOLDER, package))
@@ -102,8 +113,23 @@ def build_fmu(unit: str, out_dir, *, hulls=("paper_ship",), models_dir=MODELS_DI
                                      needsExecutionTool=False, canGetAndSetFMUstate=True,
                                      canSerializeFMUstate=True)
         target = out_dir / f"{spec.class_name}.fmu"
-        _complete_model_description(built, target, spec, digest)
+        try:
+            _complete_model_description(built, target, spec, digest)
+        finally:
+            _forget_modules(package)
     return target
+
+
+def _forget_modules(package):
+    """Drop the embedded modules the build imported (from a temporary folder) out of sys.modules.
+
+    Otherwise an FMU instantiated later in this process would find them already imported and run
+    them from the deleted build folder instead of its own resources.
+    """
+    import sys
+
+    for name in [m for m in sys.modules if m == package or m.startswith(package + ".") or m.startswith(package + "_")]:
+        del sys.modules[name]
 
 
 def _complete_model_description(src_fmu: Path, dst_fmu: Path, spec: UnitSpec, digest: str):

@@ -18,10 +18,14 @@ UNITS = {
     "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1}, "rad/s": {"rad": 1, "s": -1},
     "m/s2": {"m": 1, "s": -2}, "rad/s2": {"rad": 1, "s": -2}, "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3}, "1": {}, "m2": {"m": 2},
+    "kg/m3": {"kg": 1, "m": -3}, "rad/m": {"rad": 1, "m": -1}, "rad.s/m": {"rad": 1, "s": 1, "m": -1},
 }
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
               "output": Fmi2Causality.output, "local": Fmi2Causality.local}
+
+
+SEA_KINDS = {0: "calm", 1: "jonswap", 2: "pierson-moskowitz", 3: "regular"}
 
 
 class SlaveSupport:
@@ -52,6 +56,36 @@ class SlaveSupport:
                                    setter=(lambda v, n=name: setattr(self, n, v)) if needs_setter else None))
         if kind == "real":
             self.units[name] = unit
+
+    def declare_sea(self):
+        """The sea parameters every unit that sees the waves takes (the same names in each FMU)."""
+        d = self.declare
+        d("sea_state_kind", "parameter", "0 calm, 1 JONSWAP, 2 Pierson-Moskowitz (ITTC), 3 regular wave",
+          start=1, kind="integer")
+        d("significant_wave_height", "parameter", "Hs of the irregular sea", "m", 5.0)
+        d("peak_period", "parameter", "Tp of the irregular sea", "s", 11.0)
+        d("gamma", "parameter", "JONSWAP peak enhancement factor", "1", 3.3)
+        d("n_components", "parameter", "number of wave components", start=200, kind="integer")
+        d("seed", "parameter", "random seed of the wave phases and frequencies", start=1, kind="integer")
+        d("ramp_duration", "parameter", "cosine ramp of all wave forcing", "s", 20.0)
+        d("omega_min_factor", "parameter", "lowest wave frequency / peak frequency", "1", 0.5)
+        d("omega_max_factor", "parameter", "highest wave frequency / peak frequency", "1", 5.0)
+        d("regular_wave_height", "parameter", "height of the regular wave (sea_state_kind 3)", "m", 1.0)
+        d("regular_wave_frequency", "parameter", "absolute frequency of the regular wave", "rad/s", 0.8)
+
+    def sea_components(self, waves):
+        """The sea's components from the declared parameters, built by models.waves (one sea everywhere)."""
+        kind = SEA_KINDS.get(int(self.sea_state_kind))
+        if kind is None:
+            raise ValueError(f"sea_state_kind = {self.sea_state_kind}: expected 0, 1, 2 or 3")
+        if kind == "calm":
+            return waves.WaveComponents([1.0], [0.0], [0.0], [0.0], float(self.ramp_duration))
+        if kind == "regular":
+            return waves.RegularWave(float(self.regular_wave_height), float(self.regular_wave_frequency),
+                                     0.0, float(self.ramp_duration)).components()
+        return waves.SeaState.from_parameters(kind, self.significant_wave_height, self.peak_period, self.gamma,
+                                              int(self.n_components), int(self.seed), self.ramp_duration,
+                                              self.omega_min_factor, self.omega_max_factor).components()
 
     # FMU state: the registered variables *and* the internal state the models hold
     def _get_fmu_state(self):

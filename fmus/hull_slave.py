@@ -13,7 +13,6 @@ from pythonfmu import DefaultExperiment, Fmi2Slave
 
 from _flapfoil_embedded import fmu_support, hull_time_domain, waves
 
-SEA_KINDS = {0: "calm", 1: "jonswap", 2: "pierson-moskowitz", 3: "regular"}
 
 
 class Hull(fmu_support.SlaveSupport, Fmi2Slave):
@@ -29,18 +28,7 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         d("hull_data_set", "parameter", "hull whose fitted model is used (embedded data sets: see resources/hulls)",
           start="paper_ship", kind="string")
         d("speed", "parameter", "ship forward speed U (must be one the hull data set was fitted at)", "m/s", 5.453111)
-        d("sea_state_kind", "parameter", "0 calm, 1 JONSWAP, 2 Pierson-Moskowitz (ITTC), 3 regular wave",
-          start=1, kind="integer")
-        d("significant_wave_height", "parameter", "Hs of the irregular sea", "m", 5.0)
-        d("peak_period", "parameter", "Tp of the irregular sea", "s", 11.0)
-        d("gamma", "parameter", "JONSWAP peak enhancement factor", "1", 3.3)
-        d("n_components", "parameter", "number of wave components", start=200, kind="integer")
-        d("seed", "parameter", "random seed of the wave phases and frequencies", start=1, kind="integer")
-        d("ramp_duration", "parameter", "cosine ramp of all wave forcing", "s", 20.0)
-        d("omega_min_factor", "parameter", "lowest wave frequency / peak frequency", "1", 0.5)
-        d("omega_max_factor", "parameter", "highest wave frequency / peak frequency", "1", 5.0)
-        d("regular_wave_height", "parameter", "height of the regular wave (sea_state_kind 3)", "m", 1.0)
-        d("regular_wave_frequency", "parameter", "absolute frequency of the regular wave", "rad/s", 0.8)
+        self.declare_sea()
         d("initial_heave", "parameter", "heave at t = 0 (free decay)", "m", 0.0)
         d("initial_pitch", "parameter", "pitch at t = 0 (free decay)", "rad", 0.0)
         d("external_heave_force", "input", "external vertical force on the hull, +z up", "N", 0.0)
@@ -58,19 +46,6 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
     def _data_sets(self):
         return sorted(f[:-5] for f in os.listdir(os.path.join(self.resources, "hulls")) if f.endswith(".json"))
 
-    def _sea(self):
-        kind = SEA_KINDS.get(int(self.sea_state_kind))
-        if kind is None:
-            raise ValueError(f"sea_state_kind = {self.sea_state_kind}: expected 0, 1, 2 or 3")
-        if kind == "calm":
-            return waves.WaveComponents([1.0], [0.0], [0.0], [0.0], float(self.ramp_duration))
-        if kind == "regular":
-            return waves.RegularWave(float(self.regular_wave_height), float(self.regular_wave_frequency),
-                                     0.0, float(self.ramp_duration)).components()
-        return waves.SeaState.from_parameters(kind, self.significant_wave_height, self.peak_period, self.gamma,
-                                              int(self.n_components), int(self.seed), self.ramp_duration,
-                                              self.omega_min_factor, self.omega_max_factor).components()
-
     def exit_initialization_mode(self):
         try:
             path = os.path.join(self.resources, "hulls", f"{self.hull_data_set}.json")
@@ -79,7 +54,7 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
             with open(path) as fh:
                 fits = hull_time_domain.load_fits(json.load(fh))
             model = hull_time_domain.CumminsModel(hull_time_domain.select_fit(fits, float(self.speed)))
-            self._hull = hull_time_domain.TimeDomainHull(model, self._sea())
+            self._hull = hull_time_domain.TimeDomainHull(model, self.sea_components(waves))
             self._hull.set_initial(float(self.initial_heave), float(self.initial_pitch))
             self.rotation_centre_x = float(model.rotation_centre[0])
             self._publish()

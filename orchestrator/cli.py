@@ -84,7 +84,17 @@ def cmd_rao(args):
     hull = _hull(args)
     db = _database_for(hull, args.database)
     speeds = db.speeds
-    if args.froude:
+    if args.speeds_kn:
+        from flapfoil.models.constants import KNOT
+
+        chosen = []
+        for kn in _parse_list(args.speeds_kn, "speeds-kn"):
+            i = int(np.argmin(np.abs(speeds - kn * KNOT)))
+            if abs(speeds[i] - kn * KNOT) > 0.01 * KNOT:
+                raise UserError(f"--speeds-kn {kn:g}: not a speed of the database; expected one of "
+                                f"{', '.join(f'{u / KNOT:.2f}' for u in speeds)} kn")
+            chosen.append(speeds[i])
+    elif args.froude:
         wanted = _parse_list(args.froude, "froude")
         chosen = []
         for fn in wanted:
@@ -101,9 +111,20 @@ def cmd_rao(args):
     fine = np.sqrt(2 * np.pi * GRAVITY / (np.linspace(0.3, 3.5, 321) * hull.length))
     fine = np.sort(fine[(fine >= w[0]) & (fine <= w[-1])])
     raos = [response_amplitude_operators(db, u, fine, length=hull.length) for u in chosen]
+    overlay = None
+    if args.wing:
+        from flapfoil.models.coupled_frequency_domain import coupled_raos
+
+        if any(u <= 0 for u in chosen):
+            raise UserError("--wing: the wing needs forward speed; leave Fn = 0 out of --froude")
+        overlay = [coupled_raos(db, _paper_wing(db, u), args.feathering, fine) for u in chosen]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    png = plot_raos(raos, out / "rao.png", title=f"{hull.name}: head-sea RAOs ({db.dataset.attrs.get('forward_speed_treatment', '')} speed treatment)")
+    title = f"{hull.name}: head-sea RAOs ({db.dataset.attrs.get('forward_speed_treatment', '')} speed treatment)"
+    if args.wing:
+        title += f", dashed: with the paper's wing, w = {args.feathering:g}"
+    png = plot_raos(raos, out / "rao.png", title=title, overlay=overlay,
+                    overlay_label=f"wing w = {args.feathering:g}")
     rows = ["froude_number,speed_m_s,omega_rad_s,encounter_omega_rad_s,lambda_over_L,heave_rao,pitch_rao_over_k"]
     for r in raos:
         for j in range(r.sizes["omega"]):
@@ -111,10 +132,47 @@ def cmd_rao(args):
                                                       r.omega.values[j], r.encounter_omega.values[j],
                                                       r.lambda_over_L.values[j], r.heave_rao.values[j],
                                                       r.pitch_rao.values[j])))
+    if overlay is not None:
+        rows[0] += ",heave_rao_with_wing,pitch_rao_over_k_with_wing"
+        k = 1
+        for o in overlay:
+            for j in range(o.sizes["omega"]):
+                rows[k] += f",{o.heave_rao.values[j]:.6g},{o.pitch_rao.values[j]:.6g}"
+                k += 1
     csv = out / "rao.csv"
     csv.write_text("\n".join(rows) + "\n")
     print(f"wrote {png} and {csv}")
+    if args.wing:
+        _print_sea_statistics(db, chosen, args)
     return 0
+
+
+def _paper_wing(db, speed, unsteady=False):
+    from flapfoil.models.wing import FlappingWing, WingGeometry
+
+    return FlappingWing(WingGeometry(), 15.0, 7.0, speed, db.rotation_centre, "linear", unsteady=unsteady)
+
+
+def _print_sea_statistics(db, speeds, args):
+    """Frequency-domain statistics of the paper's case: with and without the wing."""
+    from flapfoil.models.constants import KILOPOND, KNOT
+    from flapfoil.models.coupled_frequency_domain import coupled_raos, spectral_statistics
+    from flapfoil.models.seakeeping import response_amplitude_operators
+    from flapfoil.models.waves import SeaState
+
+    sea = SeaState.from_parameters("jonswap", args.hs, args.tp, args.gamma, args.components, args.seed).components()
+    print(f"sea: JONSWAP Hs = {args.hs:g} m, Tp = {args.tp:g} s, gamma = {args.gamma:g}, "
+          f"{args.components} components, seed {args.seed}; wing w = {args.feathering:g}, linear lift")
+    print(" speed [kn]  heave_s bare [m]  heave_s wing [m]  pitch_s bare [deg]  pitch_s wing [deg]  "
+          "alpha_rms [deg]  mean thrust [kN]  [kp]")
+    for u in speeds:
+        wing = _paper_wing(db, u)
+        bare = spectral_statistics(response_amplitude_operators(db, u), sea)
+        ww = spectral_statistics(coupled_raos(db, wing, args.feathering), sea, wing)
+        print(f" {u / KNOT:10.2f}  {bare['heave_significant_m']:16.3f}  {ww['heave_significant_m']:16.3f}  "
+              f"{np.degrees(bare['pitch_significant_rad']):18.2f}  {np.degrees(ww['pitch_significant_rad']):18.2f}  "
+              f"{np.degrees(ww['alpha_rms_rad']):15.2f}  {ww['mean_thrust_N'] / 1e3:16.2f}  "
+              f"{ww['mean_thrust_N'] / KILOPOND:6.0f}")
 
 
 def cmd_hydro_validate(args):
@@ -170,6 +228,46 @@ def cmd_fmu_build(args):
     return 0
 
 
+def _strouhal_list(text):
+    try:
+        if ":" in text:
+            a, b, n = text.split(":")
+            return list(np.linspace(float(a), float(b), int(n)))
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise UserError(f"--st = {text!r}: expected START:STOP:N or comma-separated numbers") from None
+
+
+def cmd_foil_tank(args):
+    import math
+
+    from flapfoil.models.tank import tank_test
+
+    from .plots import plot_tank
+
+    sts = _strouhal_list(args.st)
+    if any(s <= 0 for s in sts):
+        raise UserError(f"--st: Strouhal numbers must be > 0, got {sts}")
+    rows = [tank_test(st, args.h0c, math.radians(args.alpha_max_deg), math.radians(args.psi_deg),
+                      lift_model=args.lift_model, unsteady=not args.quasi_steady) for st in sts]
+    model = f"{args.lift_model}, {'quasi-steady' if args.quasi_steady else 'Wagner lift + added mass'}"
+    print(f"towing tank: paper wing, h0/c = {args.h0c:g}, alpha_max = {args.alpha_max_deg:g} deg, "
+          f"psi = {args.psi_deg:g} deg ({model})")
+    print("     St   k = wc/2U  theta0 [deg]     C_T    C_P     eta")
+    for r in rows:
+        print(f"  {r['strouhal']:5.3f}  {r['reduced_frequency']:9.3f}  {r['theta0_deg']:12.2f}  "
+              f"{r['thrust_coefficient']:6.3f}  {r['power_coefficient']:5.3f}  {r['efficiency']:6.3f}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    keys = list(rows[0])
+    (out / "tank.csv").write_text(",".join(keys) + "\n" + "\n".join(",".join(f"{r[k]:.6g}" for k in keys)
+                                                                        for r in rows) + "\n")
+    png = plot_tank(rows, out / "tank.png", title=f"h0/c = {args.h0c:g}, alpha_max = {args.alpha_max_deg:g} deg, "
+                    f"psi = {args.psi_deg:g} deg ({model})")
+    print(f"wrote {png} and {out / 'tank.csv'}")
+    return 0
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="flapfoil", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -216,8 +314,28 @@ def build_parser():
     rao.add_argument("--hull", default=None)
     rao.add_argument("--database", default=None, help="NetCDF database (default: the hull's committed one)")
     rao.add_argument("--froude", default="0,0.1,0.2,0.25,0.3", help="comma-separated Froude numbers to plot")
+    rao.add_argument("--speeds-kn", default=None, help="comma-separated database speeds in knots (instead of --froude)")
     rao.add_argument("--out", default="results/rao", help="output directory")
+    rao.add_argument("--wing", action="store_true",
+                     help="overlay the RAOs with the paper's wing (linear lift) and print sea-state statistics")
+    rao.add_argument("--feathering", type=float, default=0.5, help="w of the paper's pitch law (with --wing)")
+    rao.add_argument("--hs", type=float, default=5.0, help="Hs [m] for the statistics (with --wing)")
+    rao.add_argument("--tp", type=float, default=11.0, help="Tp [s] for the statistics (with --wing)")
+    rao.add_argument("--gamma", type=float, default=3.3, help="JONSWAP gamma for the statistics")
+    rao.add_argument("--components", type=int, default=200, help="wave components for the statistics")
+    rao.add_argument("--seed", type=int, default=1, help="seed of the sea for the statistics")
     rao.set_defaults(func=cmd_rao)
+
+    foil = sub.add_parser("foil", help="the wing alone").add_subparsers(dest="foil_command", required=True)
+    tank = foil.add_parser("tank", help="towing-tank mode: C_T and efficiency against Strouhal number")
+    tank.add_argument("--h0c", type=float, default=0.75, help="heave amplitude / chord")
+    tank.add_argument("--alpha-max-deg", type=float, default=15.0, help="peak angle of attack [deg]")
+    tank.add_argument("--psi-deg", type=float, default=90.0, help="phase of pitch ahead of heave [deg]")
+    tank.add_argument("--st", default="0.2:0.4:5", help="Strouhal numbers, START:STOP:N or comma-separated")
+    tank.add_argument("--lift-model", default="naca0012_static", choices=["linear", "naca0012_static"])
+    tank.add_argument("--quasi-steady", action="store_true", help="no Wagner lift or added mass")
+    tank.add_argument("--out", default="results/tank", help="output directory for the PNG and CSV")
+    tank.set_defaults(func=cmd_foil_tank)
     return p
 
 

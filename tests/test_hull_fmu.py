@@ -5,10 +5,10 @@ import zipfile
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
+from fmu_helpers import Unit, amplitude_at
 from flapfoil.fmus.build import FMUS_DIR, MODELS_DIR, build_fmu
 from flapfoil.models.constants import GRAVITY, KNOT
 from flapfoil.models.hydrodynamic_database import default_database_path, load_database
@@ -21,54 +21,6 @@ L = 50.0
 @pytest.fixture(scope="module")
 def hull_fmu(tmp_path_factory):
     return build_fmu("hull", tmp_path_factory.mktemp("fmus"))
-
-
-class Unit:
-    """A minimal fmpy driver for one co-simulation FMU (the orchestrator's job, kept tiny here)."""
-
-    def __init__(self, fmu, instance="hull", unzipdir=None):
-        self.md = read_model_description(str(fmu))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.types = {v.name: v.type for v in self.md.modelVariables}
-        self.dir = unzipdir or extract(str(fmu))
-        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance)
-        self.slave.instantiate()
-
-    def start(self, **params):
-        self.slave.setupExperiment(startTime=0.0)
-        self.slave.enterInitializationMode()
-        for k, v in params.items():
-            if self.types[k] == "Integer":
-                self.slave.setInteger([self.vr[k]], [int(v)])
-            elif self.types[k] == "String":
-                self.slave.setString([self.vr[k]], [v])
-            else:
-                self.slave.setReal([self.vr[k]], [float(v)])
-        self.slave.exitInitializationMode()
-
-    def get(self, *names):
-        return self.slave.getReal([self.vr[n] for n in names])
-
-    def run(self, t_end, dt, names=("heave", "pitch"), t0=0.0):
-        n = int(round((t_end - t0) / dt))
-        out = np.zeros((n, len(names)))
-        vrs = [self.vr[x] for x in names]
-        for k in range(n):
-            self.slave.doStep(t0 + k * dt, dt)
-            out[k] = self.slave.getReal(vrs)
-        return t0 + (np.arange(n) + 1) * dt, out
-
-    def close(self):
-        self.slave.terminate()
-        self.slave.freeInstance()
-
-
-def amplitude_at(t, x, omega):
-    """Amplitude of the component of x at frequency omega (least squares over whole periods)."""
-    m = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
-    c = np.linalg.lstsq(m, x, rcond=None)[0]
-    return float(np.hypot(c[0], c[1]))
 
 
 def test_hull_fmu_passes_fmpy_validation_and_declares_units(hull_fmu):

@@ -1,0 +1,73 @@
+"""PitchController FMU: the wing's self-pitch command from what a real controller measures.
+
+Thin: FMI variables <-> models.controllers.  Reacts within the step: do_step(t, dt)
+returns theta for t + dt from the hull motion the master set for t + dt.  Any FMU
+with a ``theta`` output and a subset of these inputs can take its place.
+"""
+
+import math
+
+from pythonfmu import DefaultExperiment, Fmi2Slave
+
+from _flapfoil_embedded import controllers, fmu_support
+
+LAWS = {0: "paper", 1: "state_feedback"}
+
+
+class PitchController(fmu_support.SlaveSupport, Fmi2Slave):
+    author = "flapfoil"
+    description = ("Pitch controller of the flapping wing: 0 the paper's law theta = w atan(dz_w/dt / U), "
+                   "1 state feedback theta = -K [heave, pitch, rates]; angle and rate limited.")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.05)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._init_support()
+        d = self.declare
+        d("law", "parameter", "0 paper (feathering w), 1 state feedback (gains k_*)", start=0, kind="integer")
+        d("feathering", "parameter", "w of the paper's law, 0 (rigid) to 1 (feathered)", "1", 0.5)
+        d("k_heave", "parameter", "state feedback gain on heave", "rad/m", 0.0)
+        d("k_pitch", "parameter", "state feedback gain on pitch (rad per rad)", "1", 0.0)
+        d("k_heave_rate", "parameter", "state feedback gain on heave rate", "rad.s/m", 0.0)
+        d("k_pitch_rate", "parameter", "state feedback gain on pitch rate (rad per rad/s)", "s", 0.0)
+        d("theta_max", "parameter", "limit on |theta|", "rad", math.radians(20.0))
+        d("theta_rate_max", "parameter", "limit on |dtheta/dt|", "rad/s", math.radians(60.0))
+        d("wing_arm", "parameter", "x_w - x_r: the wing's distance forward of the rotation centre", "m", 15.264214)
+        d("heave", "input", "hull heave, +z up", "m", 0.0)
+        d("pitch", "input", "hull pitch, bow down +", "rad", 0.0)
+        d("heave_velocity", "input", "hull heave rate", "m/s", 0.0)
+        d("pitch_velocity", "input", "hull pitch rate", "rad/s", 0.0)
+        d("speed", "input", "ship speed through the water", "m/s", 5.453111)
+        d("theta", "output", "wing self-pitch command relative to the hull, nose up +", "rad", 0.0)
+        self._law = None
+
+    def exit_initialization_mode(self):
+        try:
+            law = LAWS.get(int(self.law))
+            if law is None:
+                raise ValueError(f"law = {self.law}: expected 0 (paper) or 1 (state_feedback)")
+            limits = dict(wing_arm=self.wing_arm, theta_max=self.theta_max, theta_rate_max=self.theta_rate_max)
+            if law == "paper":
+                self._law = controllers.PaperPitchLaw(self.feathering, **limits)
+            else:
+                self._law = controllers.StateFeedbackPitch(
+                    (self.k_heave, self.k_pitch, self.k_heave_rate, self.k_pitch_rate), **limits)
+            self.theta = self._law.step(self.heave, self.pitch, self.heave_velocity, self.pitch_velocity,
+                                        self.speed, 0.0)
+        except Exception as err:
+            self.fail("exit_initialization_mode", 0.0, err)
+
+    def do_step(self, current_time, step_size):
+        try:
+            self.theta = self._law.step(self.heave, self.pitch, self.heave_velocity, self.pitch_velocity,
+                                        self.speed, step_size)
+        except Exception as err:
+            self.fail("do_step", current_time, err)
+        return True
+
+    def internal_state(self):
+        return {} if self._law is None else {"theta": self._law.theta}
+
+    def restore_internal_state(self, internal):
+        if internal and self._law is not None:
+            self._law.theta = float(internal["theta"])

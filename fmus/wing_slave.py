@@ -1,0 +1,129 @@
+"""Wing FMU: the flapping foil under the bow (quasi-steady lifting line, optional Wagner lift).
+
+Thin: FMI variables <-> models.wing.  Reacts within the step (direct feedthrough):
+do_step(t, dt) evaluates the forces at t + dt from the inputs the master set
+for t + dt.  The build replaces ``_flapfoil_embedded`` by a content-hashed name.
+"""
+
+import numpy as np
+from pythonfmu import DefaultExperiment, Fmi2Slave
+
+from _flapfoil_embedded import fmu_support, waves, wing
+
+LIFT_MODELS = {0: "linear", 1: "naca0012_static"}
+
+OUTPUTS = (("heave_force", "vertical force of the wing on the hull, +z up", "N"),
+           ("pitch_moment", "pitch moment of the wing about the hull's rotation centre, bow down +", "N.m"),
+           ("thrust", "wing force along +x (forward)", "N"),
+           ("lift", "lift, normal to the relative inflow", "N"),
+           ("drag", "drag, along the relative inflow", "N"),
+           ("angle_of_attack", "alpha = theta - pitch + phi", "rad"),
+           ("effective_angle_of_attack", "angle the lift curve sees (Wagner-lagged when unsteady)", "rad"),
+           ("inflow_angle", "phi = atan((v_inc - dz_w/dt)/U)", "rad"),
+           ("pivot_torque", "hydrodynamic moment about the pivot, nose up +", "N.m"),
+           ("actuator_power", "power the pitch actuator spends (-pivot torque x theta rate)", "W"),
+           ("wing_vertical_velocity", "dz_w/dt at the wing", "m/s"),
+           ("wing_vertical_displacement", "z_w - mean depth: xi3 - (x_w - x_r) xi5", "m"),
+           ("incident_vertical_velocity", "incident orbital velocity at the wing", "m/s"),
+           ("theta_rate", "self-pitch rate (backward difference of the theta input)", "rad/s"),
+           ("stalled", "1 when the effective angle exceeds the stall angle", "1"))
+
+
+class Wing(fmu_support.SlaveSupport, Fmi2Slave):
+    author = "flapfoil"
+    description = ("Flapping hydrofoil under the bow: quasi-steady lifting-line forces (optional Wagner lift "
+                   "and added mass) from the hull motion, the self-pitch theta and the incident orbital velocity.")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.05)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._init_support()
+        d = self.declare
+        d("span", "parameter", "wing span b", "m", 6.0)
+        d("root_chord", "parameter", "root chord", "m", 1.0)
+        d("tip_chord", "parameter", "tip chord", "m", 0.5)
+        d("sweep_le_deg", "parameter", "leading-edge sweep [deg] (geometry only)", "1", 9.4)
+        d("pivot_fraction", "parameter", "pivot position from the leading edge, fraction of chord", "1", 1.0 / 3.0)
+        d("x_position", "parameter", "pivot x from midship, forward +", "m", 15.0)
+        d("depth", "parameter", "mean depth of the pivot below the calm waterline", "m", 7.0)
+        d("rotation_centre_x", "parameter", "hull rotation centre x from midship", "m", -0.264214)
+        d("rotation_centre_z", "parameter", "hull rotation centre z from the waterline", "m", -1.0)
+        d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall", start=0, kind="integer")
+        d("unsteady", "parameter", "1: Wagner lift states and added-mass lift", start=0, kind="integer")
+        d("chi", "parameter", "lift correction factor", "1", 1.0)
+        d("include_thrust_moment", "parameter", "1: pitch moment includes (z_w - z_r) x thrust", start=1,
+          kind="integer")
+        d("water_density", "parameter", "sea water density", "kg/m3", 1025.0)
+        d("speed", "parameter", "ship forward speed U", "m/s", 5.453111)
+        self.declare_sea()
+        d("heave", "input", "hull heave at the rotation centre, +z up", "m", 0.0)
+        d("pitch", "input", "hull pitch, bow down +", "rad", 0.0)
+        d("heave_velocity", "input", "hull heave rate", "m/s", 0.0)
+        d("pitch_velocity", "input", "hull pitch rate", "rad/s", 0.0)
+        d("heave_acceleration", "input", "hull heave acceleration (added-mass lift, unsteady only)", "m/s2", 0.0)
+        d("pitch_acceleration", "input", "hull pitch acceleration (added-mass lift, unsteady only)", "rad/s2", 0.0)
+        d("theta", "input", "wing self-pitch relative to the hull, nose up +", "rad", 0.0)
+        for name, text, unit in OUTPUTS:
+            d(name, "output", text, unit, 0.0)
+        self._wing = None
+        self._theta_prev = 0.0
+        self._theta_rate_prev = 0.0
+        self._time = 0.0
+
+    def exit_initialization_mode(self):
+        try:
+            model = LIFT_MODELS.get(int(self.lift_model))
+            if model is None:
+                raise ValueError(f"lift_model = {self.lift_model}: expected 0 (linear) or 1 (naca0012_static)")
+            geometry = wing.WingGeometry(self.span, self.root_chord, self.tip_chord, self.sweep_le_deg,
+                                         self.pivot_fraction)
+            self._wing = wing.FlappingWing(geometry, self.x_position, self.depth, self.speed,
+                                           (self.rotation_centre_x, self.rotation_centre_z), model, self.chi,
+                                           bool(self.unsteady), bool(self.include_thrust_moment),
+                                           self.water_density)
+            self._waves = self.sea_components(waves)
+            self._theta_prev = float(self.theta)
+            self._theta_rate_prev = 0.0
+            self._evaluate(0.0, 0.0)
+        except Exception as err:
+            self.fail("exit_initialization_mode", 0.0, err)
+
+    def _evaluate(self, t, dt):
+        c = self._waves
+        v_inc = float(c.vertical_velocity(t, x=self._wing.x_position, z=-self._wing.depth, speed=self._wing.speed))
+        # the self-pitch rate and acceleration by backward differences of the theta input
+        theta_rate = (float(self.theta) - self._theta_prev) / dt if dt > 0 else 0.0
+        theta_acc = (theta_rate - self._theta_rate_prev) / dt if dt > 0 else 0.0
+        k = wing.WingKinematics(self.heave, self.pitch, self.heave_velocity, self.pitch_velocity, self.theta,
+                                theta_rate, v_inc, self.heave_acceleration, self.pitch_acceleration, theta_acc)
+        if dt > 0:
+            self._wing.advance_unsteady(k, dt)
+        out = self._wing.forces(k)
+        for name, _, _ in OUTPUTS:
+            if name in out:
+                setattr(self, name, float(out[name]))
+        self.incident_vertical_velocity = v_inc
+        self.theta_rate = theta_rate
+        self._theta_prev = float(self.theta)
+        self._theta_rate_prev = theta_rate
+        self._time = t
+
+    def do_step(self, current_time, step_size):
+        try:
+            self._evaluate(current_time + step_size, step_size)
+        except Exception as err:
+            self.fail("do_step", current_time, err)
+        return True
+
+    def internal_state(self):
+        if self._wing is None:
+            return {}
+        return {"wagner": self._wing.wagner_state.tolist(), "theta_prev": self._theta_prev,
+                "theta_rate_prev": self._theta_rate_prev, "t": self._time}
+
+    def restore_internal_state(self, internal):
+        if internal and self._wing is not None:
+            self._wing.wagner_state = np.array(internal["wagner"], dtype=float)
+            self._theta_prev = float(internal["theta_prev"])
+            self._theta_rate_prev = float(internal["theta_rate_prev"])
+            self._time = float(internal["t"])

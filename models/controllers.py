@@ -1,0 +1,112 @@
+"""Pitch controllers of the wing: one interface, several laws.
+
+A controller sees what a real one could measure — the hull's heave and
+pitch and their rates (from which it forms the wing's vertical velocity
+dz_w/dt = dxi3/dt - (x_w - x_r) dxi5/dt), and the speed — and commands the
+wing's self-pitch theta [rad] (nose up +), limited in angle and rate.
+
+* :class:`PaperPitchLaw` -- Belibassakis (2015): theta = w atan(dz_w/dt / U).
+  w -> 1 feathers the wing into the heave-induced inflow, w -> 0 holds it rigid.
+* :class:`StateFeedbackPitch` -- theta = -K [xi3, xi5, dxi3/dt, dxi5/dt]: the
+  wing used as an active motion-damping fin; the gains K come from an LQR
+  design on the linearised hull-wing model (:func:`design_lqr_gains`, with
+  python-control) that trades motion against pitch effort.
+
+numpy only at run time (the LQR design is offline): embedded in the controller FMU.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+CONTROL_LAWS = ("paper", "state_feedback")
+
+
+class PitchController:
+    """Angle and rate limits shared by every law; subclasses give ``command``."""
+
+    def __init__(self, wing_arm=15.264, theta_max=math.radians(20.0), theta_rate_max=math.radians(60.0)):
+        if not (theta_max > 0):
+            raise ValueError(f"theta_max = {theta_max!r}: expected > 0 rad")
+        if not (theta_rate_max > 0):
+            raise ValueError(f"theta_rate_max = {theta_rate_max!r}: expected > 0 rad/s")
+        self.wing_arm = float(wing_arm)
+        self.theta_max = float(theta_max)
+        self.theta_rate_max = float(theta_rate_max)
+        self.theta = 0.0
+
+    def wing_vertical_velocity(self, heave_velocity, pitch_velocity):
+        return heave_velocity - self.wing_arm * pitch_velocity
+
+    def command(self, heave, pitch, heave_velocity, pitch_velocity, speed):
+        raise NotImplementedError
+
+    def limited(self, theta_cmd, dt):
+        theta_cmd = min(self.theta_max, max(-self.theta_max, theta_cmd))
+        if dt > 0:
+            step = self.theta_rate_max * dt
+            theta_cmd = min(self.theta + step, max(self.theta - step, theta_cmd))
+        return theta_cmd
+
+    def step(self, heave, pitch, heave_velocity, pitch_velocity, speed, dt):
+        """Commanded, limited theta after a step of dt [s] (dt = 0: initial value, rate limit off)."""
+        self.theta = self.limited(self.command(heave, pitch, heave_velocity, pitch_velocity, speed), dt)
+        return self.theta
+
+
+class PaperPitchLaw(PitchController):
+    def __init__(self, feathering=0.5, **limits):
+        super().__init__(**limits)
+        if not (0.0 <= feathering <= 1.0):
+            raise ValueError(f"w = {feathering!r}: expected a feathering parameter in [0, 1]")
+        self.feathering = float(feathering)
+
+    def command(self, heave, pitch, heave_velocity, pitch_velocity, speed):
+        if speed <= 0:
+            raise ValueError(f"speed = {speed!r}: the paper's law needs a forward speed > 0")
+        return self.feathering * math.atan(self.wing_vertical_velocity(heave_velocity, pitch_velocity) / speed)
+
+
+class StateFeedbackPitch(PitchController):
+    def __init__(self, gains=(0.0, 0.0, 0.0, 0.0), **limits):
+        super().__init__(**limits)
+        gains = tuple(float(g) for g in gains)
+        if len(gains) != 4 or not all(math.isfinite(g) for g in gains):
+            raise ValueError(f"gains = {gains!r}: expected four finite gains on heave, pitch and their rates")
+        self.gains = np.array(gains)
+
+    def command(self, heave, pitch, heave_velocity, pitch_velocity, speed):
+        return -float(self.gains @ np.array([heave, pitch, heave_velocity, pitch_velocity]))
+
+
+def make_controller(law, **params):
+    if law == "paper":
+        return PaperPitchLaw(**params)
+    if law == "state_feedback":
+        return StateFeedbackPitch(**params)
+    raise ValueError(f"law = {law!r}: expected one of {', '.join(CONTROL_LAWS)}")
+
+
+def design_lqr_gains(mass, damping, stiffness, wing_gain, wing_arm, speed, motion_weight=(1.0, 100.0),
+                     theta_weight=1.0):
+    """LQR state feedback for the wing as a motion-damping fin (python-control; offline).
+
+    Plant: (M) x'' + (B) x' + (C) x = G [1, -arm]^T theta, with M, B, C the hull's heave-pitch
+    matrices at the frequency of interest *including* the wing's own linear terms (the wing still
+    loads the hull when theta = 0), G = 1/2 rho U^2 S dC_L/dalpha.  Cost: integral of
+    x^T Q x + r theta^2 with Q = diag(q_heave, q_pitch, q_heave, q_pitch) on displacements
+    [1/m^2, 1/rad^2] and their rates, r = ``theta_weight`` [1/rad^2].
+    Returns K (4,) for theta = -K [xi3, xi5, xi3', xi5'].
+    """
+    import control
+
+    M, B, C = (np.asarray(a, dtype=float) for a in (mass, damping, stiffness))
+    minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-minv @ C, -minv @ B]])
+    Bu = np.concatenate([np.zeros(2), minv @ (wing_gain * np.array([1.0, -wing_arm]))])[:, None]
+    qh, qp = motion_weight
+    Q = np.diag([qh, qp, qh, qp])
+    K, _, _ = control.lqr(A, Bu, Q, np.array([[theta_weight]]))
+    return tuple(float(k) for k in np.asarray(K).ravel())

@@ -1,0 +1,107 @@
+"""The coupled hull + wing frequency-domain reference (linear lift), and its sea-state statistics.
+
+Linearising the wing of :mod:`wing` under the paper's law theta = w dz_w/dt / U
+(small angles) gives, with G = 1/2 rho U^2 S_w dC_L/dalpha and the arm
+x = x_w - x_r (DESIGN.md):
+
+    F_z = G [ -xi5 + v_inc/U - (1 - w) dz_w/dt / U ],   M5 = -x F_z
+
+so the wing adds to the hull's equation (e^{+iwt})
+
+    damping    b33 = (1-w) G/U,  b35 = b53 = -(1-w) G x/U,  b55 = (1-w) G x^2/U
+    stiffness  c35 = G,          c55 = -G x
+    excitation F = G v_inc/U (1, -x),  v_inc = i w e^{-k d} e^{i k x_w} per unit amplitude
+
+(x_w from midship in the wave phase, the arm x from the rotation centre in the
+moments).  Thrust is second order: T = L sin phi - D cos phi ~ G alpha phi, so
+its mean in a sea is G int Re(alpha conj(phi)) S(w) dw.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from .constants import GRAVITY
+from .hydrodynamic_database import HydrodynamicDatabase
+from .seakeeping import response_amplitude_operators
+from .waves import WaveComponents
+from .wing import FlappingWing
+
+
+def wing_linear_terms(wing: FlappingWing, feathering, omega):
+    """(damping (2,2), stiffness (2,2), excitation (n,2) per metre of wave amplitude) added by the wing."""
+    G, U, x = wing.linear_gain(), wing.speed, wing.arm
+    w = float(feathering)
+    damping = (1 - w) * G / U * np.array([[1.0, -x], [-x, x * x]])
+    stiffness = G * np.array([[0.0, 1.0], [0.0, -x]])
+    v_inc = incident_vertical_velocity(wing, omega)
+    excitation = (G / U) * v_inc[:, None] * np.array([1.0, -x])
+    return damping, stiffness, excitation
+
+
+def incident_vertical_velocity(wing: FlappingWing, omega):
+    """Complex v_inc at the wing per unit wave amplitude at the origin (e^{+i w_e t})."""
+    omega = np.asarray(omega, dtype=float)
+    k = omega**2 / GRAVITY
+    return 1j * omega * np.exp(-k * wing.depth) * np.exp(1j * k * wing.x_position)
+
+
+def coupled_raos(db: HydrodynamicDatabase, wing: FlappingWing, feathering, omega=None) -> xr.Dataset:
+    """Hull RAOs with the wing, and the wing's linear transfer functions, per unit wave amplitude."""
+    omega = db.omega if omega is None else np.asarray(omega, dtype=float)
+    damping, stiffness, excitation = wing_linear_terms(wing, feathering, omega)
+    ds = response_amplitude_operators(db, wing.speed, omega, extra_damping=damping, extra_stiffness=stiffness,
+                                      extra_excitation=excitation)
+    return with_wing_transfer_functions(ds, wing, feathering)
+
+
+def with_wing_transfer_functions(ds: xr.Dataset, wing: FlappingWing, feathering):
+    """Add dz_w/dt, v_inc, phi, theta, alpha (complex, per unit amplitude) to an RAO dataset."""
+    we = ds.encounter_omega.values
+    xi3, xi5 = ds.heave.values, ds.pitch.values
+    U = wing.speed
+    zdot = 1j * we * (xi3 - wing.arm * xi5)
+    v = incident_vertical_velocity(wing, ds.omega.values)
+    phi = (v - zdot) / U
+    theta = feathering * zdot / U
+    alpha = theta - xi5 + phi
+    return ds.assign(
+        wing_vertical_velocity=("omega", zdot, {"units": "m/s per m"}),
+        incident_vertical_velocity=("omega", v, {"units": "m/s per m"}),
+        inflow_angle=("omega", phi, {"units": "rad per m"}),
+        theta=("omega", theta, {"units": "rad per m"}),
+        angle_of_attack=("omega", alpha, {"units": "rad per m"}),
+        wing_vertical_displacement=("omega", xi3 - wing.arm * xi5, {"units": "m/m"}),
+    )
+
+
+def spectral_statistics(raos: xr.Dataset, waves: WaveComponents, wing: FlappingWing | None = None):
+    """Statistics of the linear response in a sea given as components (the same ones the time domain uses).
+
+    Significant values are 4 sqrt(m0) (as the co-simulation's 4 std); the mean thrust is the
+    second-order mean G sum_i a_i^2/2 Re(alpha_i conj(phi_i)).
+    """
+    w = waves.omega
+    a2 = 0.5 * waves.amplitude**2
+
+    def interp(name):
+        y = raos[name].values
+        x = raos.omega.values
+        return np.interp(w, x, y.real) + 1j * np.interp(w, x, y.imag)
+
+    out = {
+        "heave_significant_m": 4 * float(np.sqrt(np.sum(a2 * np.abs(interp("heave")) ** 2))),
+        "pitch_significant_rad": 4 * float(np.sqrt(np.sum(a2 * np.abs(interp("pitch")) ** 2))),
+    }
+    if wing is not None and "angle_of_attack" in raos:
+        alpha, phi = interp("angle_of_attack"), interp("inflow_angle")
+        zw = interp("wing_vertical_displacement")
+        G = wing.linear_gain()
+        out.update({
+            "wing_vertical_significant_m": 4 * float(np.sqrt(np.sum(a2 * np.abs(zw) ** 2))),
+            "alpha_rms_rad": float(np.sqrt(np.sum(a2 * np.abs(alpha) ** 2))),
+            "inflow_angle_rms_rad": float(np.sqrt(np.sum(a2 * np.abs(phi) ** 2))),
+            "mean_thrust_N": float(G * np.sum(a2 * np.real(alpha * np.conj(phi)))),
+        })
+    return out

@@ -1,0 +1,108 @@
+"""Lift and drag curves of the wing section, with the finite-span correction.
+
+One lift curve, one place: the Wing FMU, the frequency-domain reference and
+the towing-tank mode all evaluate forces through :class:`LiftCurve`.
+
+Finite span (lifting line, elliptic loading): the wing sees the effective
+angle alpha_eff = alpha AR/(AR + 2) on its sectional curve, which for a
+2 pi section slope is DESIGN.md's slope factor AR/(AR + 2) and, past the
+linear range, moves the stall of the finite wing to a larger geometric
+angle instead of lowering C_L,max.  A correction factor chi (default 1)
+multiplies C_L.  The static curve adds the induced drag C_L^2/(pi AR).
+
+numpy only: embedded in the Wing FMU (the airfoil tables travel with it).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+AIRFOIL_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "airfoils")
+LADSON = "naca0012_ladson1988_Re6e6_80grit.csv"
+SHELDAHL = "naca0012_sheldahl_klimas_Re360k.csv"
+
+LIFT_MODELS = ("linear", "naca0012_static")
+
+
+def _read_table(path):
+    rows = [ln for ln in open(path).read().splitlines() if ln.strip() and not ln.startswith("#")]
+    data = np.array([[float(v) for v in r.split(",")] for r in rows[1:]])
+    return data[:, 0], data[:, 1], data[:, 2]
+
+
+def naca0012_static_table(airfoil_dir=AIRFOIL_DIR):
+    """Composite NACA 0012 section curve over 0..180 deg: (alpha_deg, C_l, C_d).
+
+    Ladson (1988, Re 6e6, tripped) up to its last point (19.1 deg, through
+    stall at 17.1 deg); Sheldahl & Klimas (1981) from 25 deg on, where the
+    flow is separated and the section acts like a flat plate, nearly
+    independent of Reynolds number; linear in between.  The paper's wing
+    runs at Re ~ 3e6, closer to Ladson's 6e6 than to Sheldahl's 0.36e6.
+    """
+    a1, cl1, cd1 = _read_table(os.path.join(airfoil_dir, LADSON))
+    a2, cl2, cd2 = _read_table(os.path.join(airfoil_dir, SHELDAHL))
+    keep1 = a1 >= 0
+    a1, cl1, cd1 = a1[keep1], cl1[keep1], cd1[keep1]
+    # Ladson's smallest angle is -0.05 deg; anchor the symmetric section at zero
+    a1, cl1, cd1 = np.concatenate([[0.0], a1]), np.concatenate([[0.0], cl1]), np.concatenate([[cd1[0]], cd1])
+    keep2 = a2 >= 25.0
+    return (np.concatenate([a1, a2[keep2]]), np.concatenate([cl1, cl2[keep2]]),
+            np.concatenate([cd1, cd2[keep2]]))
+
+
+class LiftCurve:
+    """C_L(alpha) and C_D(alpha) of the finite wing.
+
+    model: 'linear' (the paper: C_L = chi 2 pi AR/(AR+2) alpha, no drag, never
+    stalls) or 'naca0012_static' (the composite table with stall, profile
+    plus induced drag).  ``stall_angle`` [rad] is the geometric angle of the
+    finite wing's C_L maximum.
+    """
+
+    def __init__(self, model="linear", aspect_ratio=8.0, chi=1.0, airfoil_dir=AIRFOIL_DIR):
+        if model not in LIFT_MODELS:
+            raise ValueError(f"lift_model = {model!r}: expected one of {', '.join(LIFT_MODELS)}")
+        if not (aspect_ratio > 0 and math.isfinite(aspect_ratio)):
+            raise ValueError(f"aspect_ratio = {aspect_ratio!r}: expected > 0")
+        if not (0 < chi <= 2):
+            raise ValueError(f"chi = {chi!r}: expected a correction factor in (0, 2]")
+        self.model = model
+        self.aspect_ratio = float(aspect_ratio)
+        self.chi = float(chi)
+        self.span_factor = self.aspect_ratio / (self.aspect_ratio + 2.0)
+        if model == "naca0012_static":
+            a, cl, cd = naca0012_static_table(airfoil_dir)
+            self._alpha = np.radians(a)
+            self._cl, self._cd = cl, cd
+            self.stall_angle = float(self._alpha[np.argmax(cl[a < 30])]) / self.span_factor
+        else:
+            self.stall_angle = math.inf
+
+    @property
+    def slope(self):
+        """dC_L/dalpha at zero angle [1/rad] (for the linearised wing)."""
+        if self.model == "linear":
+            return self.chi * 2 * math.pi * self.span_factor
+        return self.chi * self.span_factor * float((self._cl[2] - self._cl[0]) / (self._alpha[2] - self._alpha[0]))
+
+    def _section(self, alpha_eff):
+        # wrap to (-pi, pi], use symmetry: C_l odd, C_d even
+        a = (np.asarray(alpha_eff, dtype=float) + math.pi) % (2 * math.pi) - math.pi
+        s = np.sign(a)
+        mag = np.abs(a)
+        return s * np.interp(mag, self._alpha, self._cl), np.interp(mag, self._alpha, self._cd)
+
+    def coefficients(self, alpha):
+        """(C_L, C_D) at angle(s) of attack alpha [rad]."""
+        if self.model == "linear":
+            cl = self.chi * 2 * math.pi * self.span_factor * np.asarray(alpha, dtype=float)
+            return cl, np.zeros_like(cl)
+        cl, cd = self._section(np.asarray(alpha, dtype=float) * self.span_factor)
+        cl = self.chi * cl
+        return cl, cd + cl**2 / (math.pi * self.aspect_ratio)
+
+    def stalled(self, alpha):
+        return np.abs(np.asarray(alpha)) > self.stall_angle

@@ -1,0 +1,252 @@
+"""The flapping wing: planform, kinematics at the wing, quasi-steady or unsteady forces.
+
+Sign convention (DESIGN.md, :mod:`constants`): ship axes x forward, z up;
+pitch xi5 bow down positive; the wing's self-pitch theta relative to the
+hull nose up positive.  At the wing, z_w = xi3 - (x_w - x_r) xi5 and the
+relative inflow is V = (-U, v_inc - dz_w/dt); the inflow angle is
+phi = atan((v_inc - dz_w/dt) / U) and the angle of attack
+alpha = theta - xi5 + phi.  Lift acts normal to V, (sin phi, cos phi);
+drag along it, (-cos phi, sin phi):
+
+    thrust   T   = L sin phi - D cos phi        (+x)
+    vertical F_z = L cos phi + D sin phi        (+z, on the hull)
+    pitch    M5  = (z_w - z_r) T - (x_w - x_r) F_z   (about the rotation centre, bow down +)
+
+The first term of M5 (thrust acting below the rotation centre) trims the
+ship bow-up; the paper keeps only the second (``include_thrust_moment``).
+
+Unsteady option: Wagner's indicial lift as four first-order states
+(coefficients fitted to Theodorsen's function, :data:`WAGNER_A`, :data:`WAGNER_B`)
+driven by the three-quarter-chord angle, plus Theodorsen's non-circulatory
+(added-mass) lift and pivot moment, with the span integral of pi rho (c/2)^2
+and the mean aerodynamic semichord in the lever terms (a strip-theory
+extension of the 2-D theory; the circulatory lift uses the finite-span curve).
+
+numpy only: embedded in the Wing FMU.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .constants import RHO_SEA_WATER
+from .lift_curves import LiftCurve
+
+#: Wagner function phi(s) = 1 - sum A_i exp(-b_i s), s = U t / (c/2): four terms fitted to Theodorsen's
+#: C(k) = H1(k) / (H1(k) + i H0(k)) over 0.005 <= k <= 3 (max |error| 0.23 %; see fit_wagner_coefficients).
+WAGNER_A = (0.021586, 0.108451, 0.257298, 0.111205)
+WAGNER_B = (0.007768, 0.052015, 0.185914, 0.591270)
+
+
+@dataclass(frozen=True)
+class WingGeometry:
+    """Trapezoidal planform [m, deg] and the pivot as a fraction of the chord from the leading edge."""
+
+    span: float = 6.0
+    root_chord: float = 1.0
+    tip_chord: float = 0.5
+    sweep_le_deg: float = 9.4
+    pivot_fraction: float = 1.0 / 3.0
+
+    def __post_init__(self):
+        for key in ("span", "root_chord", "tip_chord"):
+            v = getattr(self, key)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{key} = {v!r}: expected a length > 0 m")
+        if self.tip_chord > self.root_chord:
+            raise ValueError(f"tip_chord = {self.tip_chord}: expected <= root_chord = {self.root_chord}")
+        if not (0.0 <= self.pivot_fraction <= 1.0):
+            raise ValueError(f"pivot_fraction = {self.pivot_fraction!r}: expected a chord fraction in [0, 1]")
+        if not (-60 < self.sweep_le_deg < 60):
+            raise ValueError(f"sweep_le_deg = {self.sweep_le_deg!r}: expected between -60 and 60 deg")
+
+    @property
+    def area(self):
+        """Planform area S_w [m^2]."""
+        return 0.5 * self.span * (self.root_chord + self.tip_chord)
+
+    @property
+    def aspect_ratio(self):
+        return self.span**2 / self.area
+
+    @property
+    def taper_ratio(self):
+        return self.tip_chord / self.root_chord
+
+    @property
+    def mean_aerodynamic_chord(self):
+        lam = self.taper_ratio
+        return 2.0 / 3.0 * self.root_chord * (1 + lam + lam**2) / (1 + lam)
+
+    @property
+    def chord_squared_integral(self):
+        """int c(y)^2 dy over the span [m^3] (non-circulatory added mass pi rho/4 of it)."""
+        cr, ct = self.root_chord, self.tip_chord
+        return self.span * (cr**2 + cr * ct + ct**2) / 3.0
+
+
+@dataclass(frozen=True)
+class WingKinematics:
+    """What the wing sees at one instant (SI; ship axes)."""
+
+    heave: float
+    pitch: float
+    heave_velocity: float
+    pitch_velocity: float
+    theta: float  # self-pitch relative to the hull, nose up +
+    theta_rate: float = 0.0
+    incident_vertical_velocity: float = 0.0  # v_inc at the wing
+    heave_acceleration: float = 0.0
+    pitch_acceleration: float = 0.0
+    theta_acceleration: float = 0.0
+
+
+class FlappingWing:
+    """A wing at (x_w, -depth) under a hull pitching about (x_r, z_r), at forward speed U.
+
+    lift_model: 'linear' or 'naca0012_static' (:mod:`lift_curves`); unsteady: Wagner lift
+    states and added-mass lift.
+    """
+
+    def __init__(self, geometry=WingGeometry(), x_position=15.0, depth=7.0, speed=5.453111,
+                 rotation_centre=(0.0, 0.0), lift_model="linear", chi=1.0, unsteady=False,
+                 include_thrust_moment=True, rho=RHO_SEA_WATER):
+        if not (speed > 0 and math.isfinite(speed)):
+            raise ValueError(f"speed = {speed!r}: the wing needs a forward speed > 0 m/s")
+        if not (depth > 0):
+            raise ValueError(f"depth = {depth!r}: expected the wing below the calm waterline (depth > 0 m)")
+        self.geometry = geometry
+        self.x_position = float(x_position)
+        self.depth = float(depth)
+        self.speed = float(speed)
+        self.x_r, self.z_r = (float(v) for v in rotation_centre)
+        self.lift_curve = LiftCurve(lift_model, geometry.aspect_ratio, chi)
+        self.unsteady = bool(unsteady)
+        self.include_thrust_moment = bool(include_thrust_moment)
+        self.rho = float(rho)
+        self.wagner_state = np.zeros(len(WAGNER_A))
+        semichord = 0.5 * geometry.mean_aerodynamic_chord
+        self._wagner_rates = np.array(WAGNER_B) * self.speed / semichord
+        self._wagner_gain = np.array(WAGNER_A)
+        # pivot position in semichords aft of mid-chord (Theodorsen's a)
+        self._a = (geometry.pivot_fraction - 0.5) / 0.5
+        self._semichord = semichord
+        self._added_mass = math.pi * self.rho / 4.0 * geometry.chord_squared_integral
+
+    # --- kinematics -------------------------------------------------------
+    @property
+    def arm(self):
+        """x_w - x_r [m]: the wing's lever arm about the rotation centre."""
+        return self.x_position - self.x_r
+
+    @property
+    def z_mean(self):
+        return -self.depth
+
+    def vertical_displacement(self, k: WingKinematics):
+        return k.heave - self.arm * k.pitch
+
+    def vertical_velocity(self, k: WingKinematics):
+        return k.heave_velocity - self.arm * k.pitch_velocity
+
+    def vertical_acceleration(self, k: WingKinematics):
+        return k.heave_acceleration - self.arm * k.pitch_acceleration
+
+    def inflow_angle(self, k: WingKinematics):
+        return math.atan2(k.incident_vertical_velocity - self.vertical_velocity(k), self.speed)
+
+    def quasi_steady_angle_of_attack(self, k: WingKinematics):
+        return k.theta - k.pitch + self.inflow_angle(k)
+
+    # --- unsteady lift states ---------------------------------------------
+    def _three_quarter_chord_angle(self, k):
+        # Theodorsen's downwash at 3/4 chord: adds (1/2 - a) b dalpha/dt / U to the quasi-steady angle
+        return self.quasi_steady_angle_of_attack(k) + (0.5 - self._a) * self._semichord * (k.theta_rate - k.pitch_velocity) / self.speed
+
+    def effective_angle(self, k: WingKinematics):
+        """Circulatory (lagged) angle of attack: quasi-steady, or Wagner-filtered 3/4-chord angle."""
+        if not self.unsteady:
+            return self.quasi_steady_angle_of_attack(k)
+        a34 = self._three_quarter_chord_angle(k)
+        return (1.0 - self._wagner_gain.sum()) * a34 + float(self.wagner_state.sum())
+
+    def advance_unsteady(self, k: WingKinematics, dt):
+        """Advance the Wagner states over dt with the 3/4-chord angle held at its value for k."""
+        if not self.unsteady:
+            return
+        a34 = self._three_quarter_chord_angle(k)
+        decay = np.exp(-self._wagner_rates * dt)
+        self.wagner_state = decay * self.wagner_state + (1.0 - decay) * self._wagner_gain * a34
+
+    # --- forces -------------------------------------------------------------
+    def forces(self, k: WingKinematics):
+        """Forces on the hull and the wing's own quantities, as a dict of floats (SI)."""
+        U = self.speed
+        zdot = self.vertical_velocity(k)
+        vrel = k.incident_vertical_velocity - zdot
+        phi = math.atan2(vrel, U)
+        alpha = k.theta - k.pitch + phi
+        alpha_lift = self.effective_angle(k)
+        q = 0.5 * self.rho * (U * U + vrel * vrel) * self.geometry.area
+        cl, cd = self.lift_curve.coefficients(alpha_lift)
+        lift, drag = q * float(cl), q * float(cd)
+        noncirculatory_moment = 0.0
+        if self.unsteady:
+            # Theodorsen's non-circulatory (added-mass) lift and moment about the pivot, with the
+            # span integral of pi rho b^2; h down + in Theodorsen is -z_w here, alpha' the geometric pitch rate
+            b, a = self._semichord, self._a
+            zdd = self.vertical_acceleration(k)
+            ad = k.theta_rate - k.pitch_velocity
+            add = k.theta_acceleration - k.pitch_acceleration
+            lift += self._added_mass * (-zdd + U * ad - b * a * add)
+            noncirculatory_moment = self._added_mass * (-b * a * zdd - U * b * (0.5 - a) * ad
+                                                         - b * b * (0.125 + a * a) * add)
+        s, c = math.sin(phi), math.cos(phi)
+        thrust = lift * s - drag * c
+        fz = lift * c + drag * s
+        z_w = self.z_mean + self.vertical_displacement(k)
+        m5 = -self.arm * fz + ((z_w - self.z_r) * thrust if self.include_thrust_moment else 0.0)
+        # hydrodynamic moment about the pivot, nose up +: normal force at the centre of pressure
+        normal = lift * math.cos(alpha) + drag * math.sin(alpha)
+        chord = self.geometry.mean_aerodynamic_chord
+        x_cp = 0.25 if abs(alpha) <= self.lift_curve.stall_angle else 0.25 + 0.25 * min(1.0, abs(math.sin(alpha)))
+        pivot_torque = normal * (self.geometry.pivot_fraction - x_cp) * chord + noncirculatory_moment
+        # the actuator holds the wing against the hydrodynamic moment (wing inertia neglected)
+        actuator_power = -pivot_torque * k.theta_rate
+        return {
+            "heave_force": fz, "pitch_moment": m5, "thrust": thrust, "lift": lift, "drag": drag,
+            "angle_of_attack": alpha, "effective_angle_of_attack": alpha_lift, "inflow_angle": phi,
+            "pivot_torque": pivot_torque, "actuator_power": actuator_power,
+            "wing_vertical_velocity": zdot, "wing_vertical_displacement": self.vertical_displacement(k),
+            "stalled": float(self.lift_curve.stalled(alpha_lift)),
+        }
+
+    # --- linearisation (the frequency-domain reference) ---------------------
+    def linear_gain(self):
+        """G = 1/2 rho U^2 S_w dC_L/dalpha [N/rad]."""
+        return 0.5 * self.rho * self.speed**2 * self.geometry.area * self.lift_curve.slope
+
+
+def fit_wagner_coefficients(n_terms=4, k_min=0.005, k_max=3.0):
+    """Least-squares fit of Theodorsen's function by 1 - sum A_i ik/(ik + b_i) (needs scipy).
+
+    Used to derive :data:`WAGNER_A` and :data:`WAGNER_B`; not called at run time.
+    """
+    from scipy.optimize import least_squares
+    from scipy.special import hankel2
+
+    k = np.geomspace(k_min, k_max, 400)
+    exact = hankel2(1, k) / (hankel2(1, k) + 1j * hankel2(0, k))
+
+    def model(p):
+        a, b = p[:n_terms], p[n_terms:]
+        return 1 - sum(a[i] * 1j * k / (1j * k + b[i]) for i in range(n_terms))
+
+    p0 = np.concatenate([np.full(n_terms, 0.5 / n_terms), np.geomspace(0.02, 1.0, n_terms)])
+    res = least_squares(lambda p: np.concatenate([(model(p) - exact).real, (model(p) - exact).imag]), p0,
+                        bounds=(0, np.inf))
+    err = float(np.max(np.abs(model(res.x) - exact) / np.abs(exact)))
+    return tuple(res.x[:n_terms]), tuple(res.x[n_terms:]), err
