@@ -268,6 +268,64 @@ def cmd_foil_tank(args):
     return 0
 
 
+def cmd_run(args):
+    from .run import run_scenario
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set or ())
+    summary, _, out = run_scenario(scenario, args.out, progress=not args.quiet, source=args.scenario)
+    _print_summary(summary)
+    print(f"results in {out}/: timeseries.nc, summary.json" + (", timeseries.png, spectra.png, thrust_histogram.png"
+                                                              if scenario.output.plots else ""))
+    return 0 if summary["status"] == "ok" else 1
+
+
+SUMMARY_KEYS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max_N", "heave_significant_m",
+                "heave_significant_without_wing_m", "pitch_significant_deg", "pitch_significant_rad",
+                "pitch_significant_without_wing_rad", "alpha_rms_rad", "stall_time_fraction",
+                "mean_actuator_power_W", "wall_time_s", "realtime_factor")
+
+
+def _print_summary(summary):
+    print(f"{summary['scenario']}: {summary['status']}" + (f" ({summary['reason']})" if "reason" in summary else ""))
+    for k in SUMMARY_KEYS:
+        if k in summary and summary[k] is not None:
+            print(f"  {k:<36} {summary[k]:.6g}")
+
+
+def cmd_compare(args):
+    import json
+
+    from .run import run_scenario
+    from .scenario import load_scenario
+
+    summaries = []
+    for item in args.scenarios:
+        p = Path(item)
+        if p.is_dir() and (p / "summary.json").is_file():
+            summaries.append(json.loads((p / "summary.json").read_text()))
+        else:
+            scenario = load_scenario(p, args.set or ())
+            summaries.append(run_scenario(scenario, progress=not args.quiet, source=item)[0])
+    width = max(14, *(len(s["scenario"]) for s in summaries))
+    print(f"{'':<36}" + "".join(f"{s['scenario']:>{width + 2}}" for s in summaries))
+    for k in SUMMARY_KEYS:
+        if any(k in s and s[k] is not None for s in summaries):
+            cells = "".join(f"{s[k]:>{width + 2}.5g}" if s.get(k) is not None else f"{'-':>{width + 2}}"
+                            for s in summaries)
+            print(f"{k:<36}{cells}")
+    return 0
+
+
+def cmd_scenario_check(args):
+    from .scenario import check_against_hull, load_scenario
+
+    scenario = load_scenario(args.file, args.set or ())
+    check_against_hull(scenario, args.file)
+    print(f"{args.file}: ok ({scenario.name}, digest {scenario.digest()})")
+    return 0
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="flapfoil", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -336,6 +394,24 @@ def build_parser():
     tank.add_argument("--quasi-steady", action="store_true", help="no Wagner lift or added mass")
     tank.add_argument("--out", default="results/tank", help="output directory for the PNG and CSV")
     tank.set_defaults(func=cmd_foil_tank)
+    run = sub.add_parser("run", help="co-simulate a scenario (Hull, PitchController and Wing FMUs via fmpy)")
+    run.add_argument("scenario", help="scenario YAML file")
+    run.add_argument("--out", default=None, help="output directory (default: output.directory or results/NAME)")
+    run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key, e.g. sea.hs=3")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(func=cmd_run)
+
+    cmp_ = sub.add_parser("compare", help="summaries of several scenarios (or result folders) side by side")
+    cmp_.add_argument("scenarios", nargs="+")
+    cmp_.add_argument("--set", action="append", metavar="KEY=VALUE")
+    cmp_.add_argument("--quiet", action="store_true")
+    cmp_.set_defaults(func=cmd_compare)
+
+    sc = sub.add_parser("scenario", help="scenario files").add_subparsers(dest="scenario_command", required=True)
+    chk = sc.add_parser("check", help="validate a scenario without running it")
+    chk.add_argument("file")
+    chk.add_argument("--set", action="append", metavar="KEY=VALUE")
+    chk.set_defaults(func=cmd_scenario_check)
     return p
 
 

@@ -95,3 +95,94 @@ def plot_tank(rows, path, title=""):
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return Path(path)
+
+
+def _window(ds, seconds=200.0):
+    """The last ``seconds`` of the record (the paper's Fig. 4 shows a 200 s window)."""
+    t = ds.time.values
+    return ds.where(ds.time >= max(t[0], t[-1] - seconds), drop=True)
+
+
+def plot_time_series(ds, summary, path, wing_arm=None):
+    """Fig. 4 style: vertical motion at the wing with and without wing, incident velocity, pitch and alpha, thrust."""
+    import numpy as np
+
+    w = _window(ds)
+    t = w.time.values
+    has_wing = "thrust" in w
+    rows = 4 if has_wing else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(11, 2.3 * rows), sharex=True, constrained_layout=True)
+    ax = axes[0]
+    if has_wing:
+        ax.plot(t, w.wing_vertical_displacement, label="with wing")
+        if "heave_without_wing" in w and wing_arm is not None:
+            ax.plot(t, w.heave_without_wing - wing_arm * w.pitch_without_wing, "--", label="without wing")
+        ax.set_ylabel("vertical motion\nat the wing [m]")
+    else:
+        ax.plot(t, w.heave, label="heave")
+        ax.plot(t, w.wave_elevation, ":", label="wave elevation (midship)")
+        ax.set_ylabel("[m]")
+    ax.legend(fontsize=8, loc="upper right")
+    if has_wing:
+        axes[1].plot(t, w.incident_vertical_velocity, color="C2")
+        axes[1].set_ylabel("incident vertical\nvelocity [m/s]")
+        axes[2].plot(t, np.degrees(w.pitch), label="pitch")
+        axes[2].plot(t, np.degrees(w.angle_of_attack), label="angle of attack")
+        axes[2].set_ylabel("[deg]")
+        axes[2].legend(fontsize=8, loc="upper right")
+        axes[3].plot(t, w.thrust / 1e3, color="C3", lw=0.8)
+        axes[3].axhline(summary.get("mean_thrust_N", 0.0) / 1e3, color="k", ls="--",
+                        label=f"mean {summary.get('mean_thrust_N', 0.0) / 1e3:.2f} kN")
+        axes[3].set_ylabel("thrust [kN]")
+        axes[3].legend(fontsize=8, loc="upper right")
+    else:
+        axes[1].plot(t, np.degrees(w.pitch))
+        axes[1].set_ylabel("pitch [deg]")
+    axes[-1].set_xlabel("time [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    fig.suptitle(f"{summary.get('scenario', '')}: last {t[-1] - t[0]:.0f} s")
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+
+
+def plot_response_spectra(ds, summary, path, wing_arm=None):
+    """Welch spectra of heave, pitch (and thrust) over the record after the ramp."""
+    import numpy as np
+    from scipy.signal import welch
+
+    t = ds.time.values
+    keep = t >= summary.get("statistics_from_s", 0.0)
+    fs = 1.0 / (t[1] - t[0])
+    names = [("heave", "heave [m²s/rad]"), ("pitch", "pitch [rad²s/rad]")]
+    if "thrust" in ds:
+        names.append(("thrust", "thrust [N²s/rad]"))
+    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), constrained_layout=True)
+    nper = min(int(keep.sum()), int(600 * fs))
+    for ax, (name, label) in zip(np.atleast_1d(axes), names):
+        f, p = welch(ds[name].values[keep], fs=fs, nperseg=nper)
+        ax.plot(2 * np.pi * f, p / (2 * np.pi), label="with wing" if "thrust" in ds else name)
+        if name + "_without_wing" in ds:
+            f, p = welch(ds[name + "_without_wing"].values[keep], fs=fs, nperseg=nper)
+            ax.plot(2 * np.pi * f, p / (2 * np.pi), "--", label="without wing")
+        ax.set_xlim(0, 4)
+        ax.set_xlabel(r"encounter frequency $\omega_e$ [rad/s]")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+
+
+def plot_thrust_histogram(ds, summary, path, wing_arm=None):
+    t = ds.time.values
+    keep = t >= summary.get("statistics_from_s", 0.0)
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    ax.hist(ds.thrust.values[keep] / 1e3, bins=80, density=True, color="C3", alpha=0.8)
+    ax.axvline(summary.get("mean_thrust_N", 0.0) / 1e3, color="k", ls="--", label="mean")
+    ax.set_xlabel("thrust [kN]")
+    ax.set_ylabel("probability density [1/kN]")
+    ax.legend()
+    ax.grid(True, alpha=0.3)
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)

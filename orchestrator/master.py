@@ -1,0 +1,409 @@
+"""The co-simulation master (fmpy): Hull -> PitchController -> Wing, forces back to the hull.
+
+Coupling and its delay
+----------------------
+Each macro step t -> t + h:
+
+* ``gauss-seidel`` (default): the hull steps with the wing force held from
+  t (zero-order hold); the controller then sees the hull at t + h and
+  commands theta(t + h); the wing sees both and returns the force at t + h,
+  which the hull holds over the next step.  The only lag is that hold: the
+  force acting over [t, t + h] is the one of t, an O(h) coupling error
+  (first order; the hull's own integration is exact).
+* ``jacobi``: all units step at once from the outputs at t (as libcosim's
+  fixed-step algorithm does), so the controller and the wing also see the
+  hull one step late: one extra step of lag, still O(h).
+
+docs/orchestrator.md reports the step-size study (error against h/4).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from flapfoil.models.constants import KNOT
+
+from .scenario import Scenario, ScenarioError
+
+SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}
+
+HULL_OUT = ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration", "pitch_acceleration",
+            "wave_elevation")
+CONTROLLER_ROLES = ("heave", "pitch", "heave_velocity", "pitch_velocity", "speed", "wing_vertical_velocity")
+WING_IN = ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration", "pitch_acceleration", "theta")
+WING_OUT = ("heave_force", "pitch_moment", "thrust", "lift", "drag", "angle_of_attack", "inflow_angle",
+            "pivot_torque", "actuator_power", "wing_vertical_velocity", "wing_vertical_displacement",
+            "incident_vertical_velocity", "stalled")
+
+
+class CoSimulationError(RuntimeError):
+    """A unit failed during the run: names the unit and the simulated time."""
+
+    def __init__(self, unit, time, message):
+        super().__init__(f"unit {unit!r} at t = {time:.4f} s: {message}")
+        self.unit, self.time, self.message = unit, time, message
+
+
+class FMUUnit:
+    """One FMU instance with batched, preallocated setReal/getReal (a thin layer over fmpy's FMI calls)."""
+
+    def __init__(self, name, fmu_path, unzipdir, inputs=(), outputs=(), role_names=None):
+        self.name = name
+        self.fmu_path = str(fmu_path)
+        self.md = read_model_description(str(fmu_path))
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        names = role_names or {}
+        self.input_names = [names.get(r, r) for r in inputs]
+        self.output_names = [names.get(r, r) for r in outputs]
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=str(unzipdir),
+                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self._in_vr = self._vr_array(self.input_names)
+        self._out_vr = self._vr_array(self.output_names)
+        self._in_val = (ctypes.c_double * len(self.input_names))()
+        self._out_val = (ctypes.c_double * len(self.output_names))()
+        self.outputs = np.ctypeslib.as_array(self._out_val) if self.output_names else np.zeros(0)
+        self.inputs = np.ctypeslib.as_array(self._in_val) if self.input_names else np.zeros(0)
+        self.instantiated = False
+
+    def _vr_array(self, names):
+        arr = (ctypes.c_uint * len(names))()
+        for i, n in enumerate(names):
+            arr[i] = self.variables[n].valueReference
+        return arr
+
+    def instantiate(self):
+        self.slave.instantiate()
+        self.instantiated = True
+        self.slave.setupExperiment(startTime=0.0)
+        self.slave.enterInitializationMode()
+
+    def set_parameters(self, params):
+        for key, value in params.items():
+            var = self.variables.get(key)
+            if var is None:
+                raise ScenarioError(f"{self.name} FMU {self.fmu_path}: no variable {key!r} to set")
+            vr = [var.valueReference]
+            if var.type == "Real":
+                self.slave.setReal(vr, [float(value)])
+            elif var.type in ("Integer", "Enumeration"):
+                self.slave.setInteger(vr, [int(value)])
+            elif var.type == "Boolean":
+                self.slave.setBoolean(vr, [bool(value)])
+            else:
+                self.slave.setString(vr, [str(value)])
+
+    def exit_initialization(self):
+        self.slave.exitInitializationMode()
+
+    def push(self):
+        if self.input_names:
+            self.slave.fmi2SetReal(self.slave.component, self._in_vr, len(self.input_names), self._in_val)
+
+    def pull(self):
+        if self.output_names:
+            self.slave.fmi2GetReal(self.slave.component, self._out_vr, len(self.output_names), self._out_val)
+        return self.outputs
+
+    def step(self, t, h):
+        self.slave.fmi2DoStep(self.slave.component, t, h, 1)
+
+    def close(self):
+        if self.instantiated:
+            try:
+                self.slave.terminate()
+            except Exception:
+                pass
+            try:
+                self.slave.freeInstance()
+            except Exception:
+                pass
+            self.instantiated = False
+
+
+def sea_parameters(scenario: Scenario, length):
+    sea = scenario.sea
+    if sea.kind == "calm":
+        kind = 0
+    elif sea.kind == "regular":
+        kind = 3
+    else:
+        kind = SEA_KIND_CODES[(sea.kind, sea.spectrum)]
+    omega_regular = math.sqrt(2 * math.pi * 9.81 / (sea.wavelength_over_length * length))
+    return {"sea_state_kind": kind, "significant_wave_height": sea.hs, "peak_period": sea.tp, "gamma": sea.gamma,
+            "n_components": sea.components, "seed": sea.seed, "ramp_duration": sea.ramp,
+            "omega_min_factor": sea.omega_min_factor, "omega_max_factor": sea.omega_max_factor,
+            "regular_wave_height": sea.height, "regular_wave_frequency": omega_regular}
+
+
+def sea_components(scenario: Scenario, length):
+    """The sea the FMUs build, built here by the same code (for statistics and the reference model)."""
+    from flapfoil.models.waves import RegularWave, SeaState, WaveComponents
+
+    p = sea_parameters(scenario, length)
+    if p["sea_state_kind"] == 0:
+        return WaveComponents([1.0], [0.0], [0.0], [0.0], scenario.sea.ramp)
+    if p["sea_state_kind"] == 3:
+        return RegularWave(p["regular_wave_height"], p["regular_wave_frequency"], 0.0, p["ramp_duration"]).components()
+    return SeaState.from_parameters(scenario.sea.spectrum, p["significant_wave_height"], p["peak_period"],
+                                    p["gamma"], p["n_components"], p["seed"], p["ramp_duration"],
+                                    p["omega_min_factor"], p["omega_max_factor"]).components()
+
+
+@dataclass
+class RunRecord:
+    """Every macro step's values, preallocated: time and one column per recorded variable."""
+
+    time: np.ndarray
+    columns: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+    failed: str = ""
+    steps_done: int = 0
+
+
+class CoSimulation:
+    """Builds, connects and steps the units of one scenario."""
+
+    def __init__(self, scenario: Scenario, db, *, cache_root=None):
+        self.scenario = scenario
+        self.db = db
+        self.cache_root = cache_root
+        self.length = float(db.dataset.attrs.get("length_m", 50.0))
+        self.speed = float(db.speeds[np.argmin(np.abs(db.speeds - scenario.ship.speed))])
+        self.x_r, self.z_r = db.rotation_centre
+
+    # --- parameters ----------------------------------------------------------
+    def hull_parameters(self):
+        return {"hull_data_set": self.scenario.ship.hull, "speed": self.speed, **sea_parameters(self.scenario, self.length)}
+
+    def wing_parameters(self):
+        w = self.scenario.wing
+        return {"span": w.span, "root_chord": w.root_chord, "tip_chord": w.tip_chord, "sweep_le_deg": w.sweep_deg,
+                "pivot_fraction": w.pivot_fraction, "x_position": w.x_position, "depth": w.depth,
+                "rotation_centre_x": self.x_r, "rotation_centre_z": self.z_r,
+                "lift_model": {"linear": 0, "naca0012_static": 1}[w.lift_model], "unsteady": int(w.unsteady),
+                "chi": w.chi, "include_thrust_moment": int(w.include_thrust_moment),
+                "water_density": float(self.db.dataset.attrs.get("rho", 1025.0)), "speed": self.speed,
+                **sea_parameters(self.scenario, self.length)}
+
+    def controller_gains(self):
+        c = self.scenario.controller
+        if c.gains is not None:
+            return tuple(c.gains)
+        from flapfoil.models.controllers import design_lqr_gains
+        from flapfoil.models.coupled_frequency_domain import wing_linear_terms
+
+        wing = self.model_wing()
+        we, A, B = self.db.radiation(self.speed)
+        i = int(np.argmin(np.abs(we - 1.5)))  # design point near the heave-pitch resonance of encounter
+        bw, cw, _ = wing_linear_terms(wing, 0.0, [1.0])
+        return design_lqr_gains(self.db.mass_matrix() + A[i], B[i] + bw, self.db.restoring_matrix() + cw,
+                                wing.linear_gain(), wing.arm, self.speed, tuple(c.motion_weight), c.theta_weight)
+
+    def controller_parameters(self):
+        c = self.scenario.controller
+        params = {"law": {"paper": 0, "state_feedback": 1}[c.law], "feathering": c.feathering,
+                  "theta_max": math.radians(c.theta_max_deg), "theta_rate_max": math.radians(c.theta_rate_max_deg),
+                  "wing_arm": self.scenario.wing.x_position - self.x_r}
+        if c.law == "state_feedback":
+            params.update(zip(("k_heave", "k_pitch", "k_heave_rate", "k_pitch_rate"), self.controller_gains()))
+        return params
+
+    def model_wing(self):
+        from flapfoil.models.wing import FlappingWing, WingGeometry
+
+        w = self.scenario.wing
+        return FlappingWing(WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction),
+                            w.x_position, w.depth, self.speed, (self.x_r, self.z_r), w.lift_model, w.chi,
+                            w.unsteady, w.include_thrust_moment, float(self.db.dataset.attrs.get("rho", 1025.0)))
+
+    # --- units -----------------------------------------------------------------
+    def _units(self, with_wing):
+        from .fmu_cache import ensure_fmu
+
+        units = {}
+        fmu, unz = ensure_fmu("hull", (self.scenario.ship.hull,), self.cache_root)
+        units["hull"] = FMUUnit("hull", fmu, unz, ("external_heave_force", "external_pitch_moment"), HULL_OUT)
+        if with_wing:
+            c = self.scenario.controller
+            if c.fmu is not None:
+                units["controller"] = self._foreign_controller(c.fmu)
+            else:
+                fmu, unz = ensure_fmu("controller", root=self.cache_root)
+                units["controller"] = FMUUnit("controller", fmu, unz, CONTROLLER_ROLES[:5], ("theta",))
+                units["controller"].roles = CONTROLLER_ROLES[:5]
+            fmu, unz = ensure_fmu("wing", root=self.cache_root)
+            units["wing"] = FMUUnit("wing", fmu, unz, WING_IN, WING_OUT)
+        return units
+
+    def _foreign_controller(self, spec):
+        from .foreign import controller_unit
+
+        return controller_unit(spec, CONTROLLER_ROLES)
+
+    # --- the run ------------------------------------------------------------------
+    def run(self, with_wing=None, progress=False, duration=None):
+        s = self.scenario.simulation
+        with_wing = self.scenario.wing.enabled if with_wing is None else with_wing
+        duration = s.duration if duration is None else duration
+        h = s.step
+        n = int(round(duration / h))
+        units = self._units(with_wing)
+        hull = units["hull"]
+        ctl, wing = units.get("controller"), units.get("wing")
+        names = ["hull." + v for v in HULL_OUT]
+        if with_wing:
+            names += ["controller.theta"] + ["wing." + v for v in WING_OUT]
+        data = np.empty((n + 1, len(names)))
+        record = RunRecord(time=np.arange(n + 1) * h)
+        jacobi = s.algorithm == "jacobi"
+        bar = _ProgressBar(duration, progress)
+        t_wall = time.perf_counter()
+        t = 0.0
+        current = "hull"
+        try:
+            for u in units.values():
+                current = u.name
+                u.instantiate()
+            current = "hull"
+            hull.set_parameters(self.hull_parameters())
+            hull.exit_initialization()
+            hull.pull()
+            if with_wing:
+                current = "controller"
+                if getattr(ctl, "foreign", False):
+                    ctl.set_parameters(ctl.fixed_parameters)
+                else:
+                    ctl.set_parameters(self.controller_parameters())
+                self._controller_inputs(ctl, hull, wing_vertical_velocity=0.0)
+                ctl.push()
+                ctl.exit_initialization()
+                ctl.pull()
+                current = "wing"
+                wing.set_parameters(self.wing_parameters())
+                self._wing_inputs(wing, hull, ctl)
+                wing.push()
+                wing.exit_initialization()
+                wing.pull()
+                hull.inputs[:] = wing.outputs[:2]
+            hull.push()
+            self._record(data, 0, hull, ctl, wing)
+            check_every = max(1, int(round(1.0 / h)))
+            for k in range(n):
+                t = k * h
+                if jacobi and with_wing:
+                    current = "hull"
+                    hull.step(t, h)
+                    current = "controller"
+                    ctl.step(t, h)
+                    current = "wing"
+                    wing.step(t, h)
+                    hull.pull()
+                    ctl.pull()
+                    wing.pull()
+                    self._controller_inputs(ctl, hull, wing.outputs[9])
+                    self._wing_inputs(wing, hull, ctl)
+                    ctl.push()
+                    wing.push()
+                    hull.inputs[:] = wing.outputs[:2]
+                    hull.push()
+                else:
+                    current = "hull"
+                    hull.step(t, h)
+                    hull.pull()
+                    if with_wing:
+                        current = "controller"
+                        self._controller_inputs(ctl, hull, wing.outputs[9])
+                        ctl.push()
+                        ctl.step(t, h)
+                        ctl.pull()
+                        current = "wing"
+                        self._wing_inputs(wing, hull, ctl)
+                        wing.push()
+                        wing.step(t, h)
+                        wing.pull()
+                        hull.inputs[:] = wing.outputs[:2]
+                        current = "hull"
+                        hull.push()
+                self._record(data, k + 1, hull, ctl, wing)
+                if (k + 1) % check_every == 0:
+                    self._check_finite(data, k + 1, names, t + h)
+                    bar.update(t + h, time.perf_counter() - t_wall)
+            self._check_finite(data, n, names, n * h)
+            record.steps_done = n
+        except ScenarioError:
+            raise
+        except CoSimulationError as err:
+            record.failed = str(err)
+            record.steps_done = int(round(err.time / h))
+        except Exception as err:  # an FMI call failed: name the unit and the time
+            record.failed = str(CoSimulationError(current, t, f"{type(err).__name__}: {err}"))
+            record.steps_done = k if "k" in locals() else 0
+        finally:
+            bar.close()
+            for u in units.values():
+                u.close()
+        record.wall_time = time.perf_counter() - t_wall
+        m = record.steps_done + 1
+        record.time = record.time[:m]
+        record.columns = {name: data[:m, j].copy() for j, name in enumerate(names)}
+        return record
+
+    def _controller_inputs(self, ctl, hull, wing_vertical_velocity):
+        o = hull.outputs
+        values = {"heave": o[0], "pitch": o[1], "heave_velocity": o[2], "pitch_velocity": o[3], "speed": self.speed,
+                  "wing_vertical_velocity": wing_vertical_velocity}
+        for i, role in enumerate(ctl.roles):
+            ctl.inputs[i] = values[role]
+
+    @staticmethod
+    def _wing_inputs(wing, hull, ctl):
+        wing.inputs[:6] = hull.outputs[:6]
+        wing.inputs[6] = ctl.outputs[0]
+
+    @staticmethod
+    def _record(data, k, hull, ctl, wing):
+        row = data[k]
+        nh = hull.outputs.size
+        row[:nh] = hull.outputs
+        if ctl is not None:
+            row[nh] = ctl.outputs[0]
+            row[nh + 1:] = wing.outputs
+
+    @staticmethod
+    def _check_finite(data, k, names, t):
+        row = data[k]
+        if not np.all(np.isfinite(row)):
+            bad = names[int(np.flatnonzero(~np.isfinite(row))[0])]
+            unit, var = bad.split(".", 1)
+            raise CoSimulationError(unit, t, f"output {var!r} is not finite ({row[names.index(bad)]})")
+
+
+class _ProgressBar:
+    """Simulated time with the speed in multiples of real time (tqdm), when asked for."""
+
+    def __init__(self, duration, enabled):
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=round(duration), unit="s sim", desc="co-simulation", leave=False)
+            self.last = 0
+
+    def update(self, t, wall):
+        if self.bar is not None and round(t) > self.last:
+            self.bar.update(round(t) - self.last)
+            self.last = round(t)
+            if wall > 0:
+                self.bar.set_postfix_str(f"{t / wall:.0f}x real time", refresh=False)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()

@@ -1,0 +1,127 @@
+"""Results of a run: the NetCDF time series, summary.json and the plots; written atomically.
+
+Statistics skip the wave ramp (t < sea.ramp).  Significant values are
+4 x standard deviation, as for the frequency-domain reference.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from flapfoil import __version__
+from flapfoil.models.constants import KILOPOND
+
+UNITS = {
+    "heave": ("m", "heave of the rotation centre, +z up"), "pitch": ("rad", "pitch, bow down +"),
+    "heave_velocity": ("m/s", "heave rate"), "pitch_velocity": ("rad/s", "pitch rate"),
+    "heave_acceleration": ("m/s2", "heave acceleration"), "pitch_acceleration": ("rad/s2", "pitch acceleration"),
+    "wave_elevation": ("m", "incident wave elevation at midship"), "theta": ("rad", "wing self-pitch, nose up +"),
+    "heave_force": ("N", "vertical force of the wing on the hull"),
+    "pitch_moment": ("N m", "pitch moment of the wing about the rotation centre"),
+    "thrust": ("N", "wing thrust, +x"), "lift": ("N", "wing lift"), "drag": ("N", "wing drag"),
+    "angle_of_attack": ("rad", "wing angle of attack"), "inflow_angle": ("rad", "relative inflow angle phi"),
+    "pivot_torque": ("N m", "hydrodynamic moment about the pivot, nose up +"),
+    "actuator_power": ("W", "power spent by the pitch actuator"),
+    "wing_vertical_velocity": ("m/s", "vertical velocity of the wing"),
+    "wing_vertical_displacement": ("m", "vertical motion at the wing"),
+    "incident_vertical_velocity": ("m/s", "incident orbital velocity at the wing"),
+    "stalled": ("1", "1 while the wing is stalled"),
+}
+
+
+def record_to_dataset(record, scenario, stride=1, bare=None):
+    """xarray Dataset of a run (every ``stride``-th step), units and long names on every variable."""
+    sl = slice(None, None, stride)
+    data = {}
+    for key, values in record.columns.items():
+        var = key.split(".", 1)[1]
+        unit, long_name = UNITS.get(var, ("", var))
+        data[var] = ("time", values[sl], {"units": unit, "long_name": long_name, "unit": key.split(".")[0]})
+    if bare is not None:
+        for var in ("heave", "pitch", "heave_velocity", "pitch_velocity"):
+            key = "hull." + var
+            if key in bare.columns:
+                unit, long_name = UNITS[var]
+                data[var + "_without_wing"] = ("time", bare.columns[key][sl][: record.time[sl].size],
+                                               {"units": unit, "long_name": long_name + " (same sea, no wing)"})
+    ds = xr.Dataset(data, coords={"time": ("time", record.time[sl], {"units": "s", "long_name": "simulated time"})})
+    ds.attrs.update({"scenario": scenario.to_yaml(), "scenario_name": scenario.name,
+                     "scenario_digest": scenario.digest(), "flapfoil_version": __version__,
+                     "coupling_algorithm": scenario.simulation.algorithm, "macro_step_s": scenario.simulation.step,
+                     "status": "failed" if record.failed else "ok"})
+    if record.failed:
+        ds.attrs["failure"] = record.failed
+    return ds
+
+
+def summarise(record, scenario, wing_arm=None, bare=None):
+    """summary.json content: statistics over t >= ramp, wall time, real-time factor."""
+    t = record.time
+    keep = t >= scenario.sea.ramp
+    c = {k.split(".", 1)[1]: v[keep] for k, v in record.columns.items()}
+    s = {"scenario": scenario.name, "status": "failed" if record.failed else "ok",
+         "simulated_time_s": float(t[-1]) if t.size else 0.0, "wall_time_s": record.wall_time,
+         "realtime_factor": float(t[-1] / record.wall_time) if record.wall_time > 0 and t.size else None,
+         "statistics_from_s": scenario.sea.ramp, "macro_step_s": scenario.simulation.step,
+         "coupling_algorithm": scenario.simulation.algorithm}
+    if record.failed:
+        s["reason"] = record.failed
+    if keep.sum() > 1:
+        s["heave_significant_m"] = 4 * float(np.std(c["heave"]))
+        s["pitch_significant_rad"] = 4 * float(np.std(c["pitch"]))
+        s["pitch_significant_deg"] = math.degrees(s["pitch_significant_rad"])
+        s["mean_pitch_rad"] = float(np.mean(c["pitch"]))
+        if "thrust" in c:
+            th = c["thrust"]
+            s.update({"mean_thrust_N": float(np.mean(th)), "mean_thrust_kp": float(np.mean(th) / KILOPOND),
+                      "thrust_std_N": float(np.std(th)), "thrust_max_N": float(np.max(th)),
+                      "alpha_rms_rad": float(np.sqrt(np.mean(c["angle_of_attack"] ** 2))),
+                      "stall_time_fraction": float(np.mean(c["stalled"] > 0.5)),
+                      "mean_actuator_power_W": float(np.mean(c["actuator_power"])),
+                      "wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))})
+        if bare is not None:
+            b = {k.split(".", 1)[1]: v[: t.size][keep] for k, v in bare.columns.items()}
+            s["heave_significant_without_wing_m"] = 4 * float(np.std(b["heave"]))
+            s["pitch_significant_without_wing_rad"] = 4 * float(np.std(b["pitch"]))
+            if wing_arm is not None:
+                s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
+    return s
+
+
+def _atomic_write(path: Path, write):
+    """Write through a temporary file in the same folder, then rename: a reader sees the old or the new file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def write_results(out_dir, dataset, summary, plots=True, wing_arm=None):
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    encoding = {v: {"zlib": True, "complevel": 4} for v in dataset.data_vars}
+    _atomic_write(out / "timeseries.nc", lambda p: dataset.to_netcdf(p, encoding=encoding))
+    _atomic_write(out / "summary.json", lambda p: p.write_text(json.dumps(summary, indent=2) + "\n"))
+    written = [out / "timeseries.nc", out / "summary.json"]
+    if plots and dataset.sizes["time"] > 10:
+        from .plots import plot_response_spectra, plot_thrust_histogram, plot_time_series
+
+        for name, fn in (("timeseries.png", plot_time_series), ("spectra.png", plot_response_spectra),
+                         ("thrust_histogram.png", plot_thrust_histogram)):
+            if name == "thrust_histogram.png" and "thrust" not in dataset:
+                continue
+            _atomic_write(out / name, lambda p, fn=fn: fn(dataset, summary, p, wing_arm=wing_arm))
+            written.append(out / name)
+    return written
