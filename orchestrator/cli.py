@@ -283,6 +283,7 @@ def cmd_run(args):
 SUMMARY_KEYS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max_N", "heave_significant_m",
                 "heave_significant_without_wing_m", "pitch_significant_deg", "pitch_significant_rad",
                 "pitch_significant_without_wing_rad", "alpha_rms_rad", "stall_time_fraction",
+                "alpha_beyond_naca0012_stall_fraction",
                 "mean_actuator_power_W", "wall_time_s", "realtime_factor")
 
 

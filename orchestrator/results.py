@@ -84,6 +84,8 @@ def summarise(record, scenario, wing_arm=None, bare=None):
                       "thrust_std_N": float(np.std(th)), "thrust_max_N": float(np.max(th)),
                       "alpha_rms_rad": float(np.sqrt(np.mean(c["angle_of_attack"] ** 2))),
                       "stall_time_fraction": float(np.mean(c["stalled"] > 0.5)),
+                      "alpha_beyond_naca0012_stall_fraction": float(np.mean(
+                          np.abs(c["angle_of_attack"]) > _naca0012_stall_angle(scenario))),
                       "mean_actuator_power_W": float(np.mean(c["actuator_power"])),
                       "wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))})
         if bare is not None:
@@ -93,6 +95,16 @@ def summarise(record, scenario, wing_arm=None, bare=None):
             if wing_arm is not None:
                 s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
     return s
+
+
+def _naca0012_stall_angle(scenario):
+    """Geometric stall angle of the scenario's wing on the NACA 0012 curve (reported even for linear lift)."""
+    from flapfoil.models.lift_curves import LiftCurve
+    from flapfoil.models.wing import WingGeometry
+
+    w = scenario.wing
+    ar = WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction).aspect_ratio
+    return LiftCurve("naca0012_static", ar).stall_angle
 
 
 def _atomic_write(path: Path, write):

@@ -1,0 +1,185 @@
+"""The co-simulation master against the frequency-domain models, and the scenario machinery."""
+
+import json
+import math
+import textwrap
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from flapfoil.models.coupled_frequency_domain import coupled_raos, spectral_statistics
+from flapfoil.models.seakeeping import response_amplitude_operators
+from flapfoil.orchestrator.cli import main
+from flapfoil.orchestrator.master import CoSimulation, sea_components
+from flapfoil.orchestrator.run import run_scenario
+from flapfoil.orchestrator.scenario import ScenarioError, check_against_hull, load_scenario
+
+SCENARIOS = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@pytest.fixture(autouse=True)
+def fmu_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+
+
+def time_domain_statistics(scenario):
+    db = check_against_hull(scenario)
+    sim = CoSimulation(scenario, db)
+    record = sim.run()
+    assert not record.failed, record.failed
+    keep = record.time >= scenario.sea.ramp
+    c = {k.split(".", 1)[1]: v[keep] for k, v in record.columns.items()}
+    return sim, db, c
+
+
+def test_bare_hull_significant_motions_match_the_frequency_domain(tmp_path):
+    scenario = load_scenario(SCENARIOS / "paper_ss5_10p6kn_no_wing.yaml")  # 3 hours, Fn 0.25
+    sim, db, c = time_domain_statistics(scenario)
+    fd = spectral_statistics(response_amplitude_operators(db, sim.speed), sea_components(scenario, sim.length))
+    assert 4 * np.std(c["heave"]) == pytest.approx(fd["heave_significant_m"], rel=0.05)
+    assert 4 * np.std(c["pitch"]) == pytest.approx(fd["pitch_significant_rad"], rel=0.05)
+
+
+def test_with_wing_small_waves_match_the_coupled_reference_and_its_mean_thrust():
+    scenario = load_scenario(SCENARIOS / "small_waves_linear.yaml")  # Hs 0.5 m, 3 hours
+    sim, db, c = time_domain_statistics(scenario)
+    wing = sim.model_wing()
+    fd = spectral_statistics(coupled_raos(db, wing, scenario.controller.feathering),
+                             sea_components(scenario, sim.length), wing)
+    assert 4 * np.std(c["heave"]) == pytest.approx(fd["heave_significant_m"], rel=0.05)
+    assert 4 * np.std(c["pitch"]) == pytest.approx(fd["pitch_significant_rad"], rel=0.05)
+    assert np.mean(c["thrust"]) == pytest.approx(fd["mean_thrust_N"], rel=0.10)
+    assert np.sqrt(np.mean(c["angle_of_attack"] ** 2)) == pytest.approx(fd["alpha_rms_rad"], rel=0.05)
+
+
+def short(name, duration=120.0, **overrides):
+    sets = [f"simulation.duration={duration}"] + [f"{k}={v}" for k, v in overrides.items()]
+    return load_scenario(SCENARIOS / f"{name}.yaml", sets)
+
+
+def test_same_scenario_and_seed_give_identical_numbers():
+    a = run_scenario(short("paper_ss5_10p6kn"), write=False)[1]
+    b = run_scenario(short("paper_ss5_10p6kn"), write=False)[1]
+    for v in a.data_vars:
+        np.testing.assert_array_equal(a[v].values, b[v].values)
+    c = run_scenario(short("paper_ss5_10p6kn", **{"sea.seed": 2}), write=False)[1]
+    assert not np.array_equal(a.heave.values, c.heave.values)
+
+
+def test_jacobi_runs_and_stays_close_to_gauss_seidel():
+    gs = run_scenario(short("paper_ss5_10p6kn", 300.0), write=False)[0]
+    ja = run_scenario(short("paper_ss5_10p6kn", 300.0, **{"simulation.algorithm": "jacobi"}), write=False)[0]
+    assert ja["heave_significant_m"] == pytest.approx(gs["heave_significant_m"], rel=0.01)
+    assert ja["mean_thrust_N"] == pytest.approx(gs["mean_thrust_N"], rel=0.05)
+
+
+FOREIGN = '''
+import math
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+
+class ForeignPaperLaw(Fmi2Slave):
+    """The paper's law written by someone else, with their own variable names."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.w, self.arm, self.hv, self.pv, self.U, self.cmd = 0.5, 0.0, 0.0, 0.0, 1.0, 0.0
+        for name, causality in (("w", "parameter"), ("arm", "parameter"), ("hv", "input"), ("pv", "input"),
+                                ("U", "input"), ("cmd", "output")):
+            var = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
+                   "output": Fmi2Variability.continuous}[causality]
+            self.register_variable(Real(name, causality=getattr(Fmi2Causality, causality), variability=var,
+                                        getter=lambda n=name: getattr(self, n),
+                                        setter=(None if causality == "output" else (lambda v, n=name: setattr(self, n, v)))))
+
+    def do_step(self, current_time, step_size):
+        self.cmd = self.w * math.atan((self.hv - self.arm * self.pv) / self.U)
+        return True
+'''
+
+
+@pytest.fixture(scope="module")
+def foreign_fmu(tmp_path_factory):
+    from pythonfmu.builder import FmuBuilder
+
+    d = tmp_path_factory.mktemp("foreign")
+    script = d / "foreign_paper_law_test.py"
+    script.write_text(FOREIGN)
+    return FmuBuilder.build_FMU(script, dest=d, needsExecutionTool=False)
+
+
+def test_a_controller_fmu_given_by_path_with_a_mapping_runs_and_matches_the_built_in(foreign_fmu, tmp_path):
+    base = short("paper_ss5_10p6kn", 60.0, **{"controller.theta_max_deg": 90, "controller.theta_rate_max_deg": 1e6,
+                                               "simulation.compare_without_wing": False})
+    built_in = run_scenario(base, write=False)[1]
+    db = check_against_hull(base)
+    arm = base.wing.x_position - db.rotation_centre[0]
+    scenario = base.model_copy(deep=True)
+    scenario.controller.fmu = {"path": str(foreign_fmu), "parameters": {"w": 0.5, "arm": arm},
+                               "variables": {"theta": "cmd", "heave_velocity": "hv", "pitch_velocity": "pv",
+                                             "speed": "U"}}
+    foreign = run_scenario(load_scenario_from(scenario), write=False)[1]
+    np.testing.assert_allclose(foreign.theta.values, built_in.theta.values, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(foreign.thrust.values, built_in.thrust.values, rtol=1e-12, atol=1e-9)
+
+
+def load_scenario_from(scenario):
+    from flapfoil.orchestrator.scenario import scenario_from_dict
+
+    return scenario_from_dict(scenario.model_dump(mode="json"))
+
+
+@pytest.mark.parametrize("variables,message", [
+    ({"theta": "no_such_output"}, r"'no_such_output' \(mapped to role 'theta'\) not found; expected a Real output"),
+    ({"theta": "cmd", "heave_velocity": "cmd"}, r"'cmd' \(role 'heave_velocity'\) is a Real output; expected a Real input"),
+    ({"theta": "hv"}, r"'hv' \(role 'theta'\) is a Real input; expected a Real output"),
+    ({"theta": "cmd", "yaw": "hv"}, r"unknown roles \['yaw'\]"),
+])
+def test_a_wrong_mapping_is_a_clear_error(foreign_fmu, variables, message):
+    scenario = short("paper_ss5_10p6kn", 10.0)
+    scenario.controller.fmu = {"path": str(foreign_fmu), "variables": variables}
+    with pytest.raises(ScenarioError, match=message) as err:
+        run_scenario(load_scenario_from(scenario), write=False)
+    assert str(foreign_fmu) in str(err.value)
+
+
+def test_run_command_writes_netcdf_summary_and_plots(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["run", str(SCENARIOS / "paper_ss5_10p6kn.yaml"), "--set", "simulation.duration=120", "--out",
+                 str(out), "--quiet"])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max_N", "heave_significant_m",
+                "pitch_significant_rad", "alpha_rms_rad", "stall_time_fraction", "mean_actuator_power_W",
+                "wall_time_s", "realtime_factor"):
+        assert isinstance(summary[key], float), key
+    assert summary["mean_thrust_kp"] == pytest.approx(summary["mean_thrust_N"] / 9.80665)
+    ds = xr.open_dataset(out / "timeseries.nc")
+    assert ds.heave.attrs["units"] == "m" and ds.thrust.attrs["units"] == "N"
+    assert "speed_kn: 10.6" in ds.attrs["scenario"]
+    assert ds.sizes["time"] == 241  # 120 s every 0.5 s, and t = 0
+    ds.close()
+    for png in ("timeseries.png", "spectra.png", "thrust_histogram.png"):
+        assert (out / png).stat().st_size > 10_000
+    assert main(["compare", str(out), str(out)]) == 0
+    assert "mean_thrust_N" in capsys.readouterr().out
+
+
+def test_extends_and_set_override_keys(tmp_path):
+    s = load_scenario(SCENARIOS / "paper_ss5_12p9kn_no_wing.yaml", ["sea.hs=3.5", "controller.feathering=0.25"])
+    assert s.ship.speed_kn == 12.9 and not s.wing.enabled and s.sea.tp == 11.0
+    assert s.sea.hs == 3.5 and s.controller.feathering == 0.25
+    assert s.name == "paper_ss5_12p9kn_no_wing"
+
+
+def test_scenario_check_reports_bad_keys_with_suggestions(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(textwrap.dedent("""
+        extends: %s
+        sea:
+          hss: 3.0
+        """ % (SCENARIOS / "paper_ss5_10p6kn.yaml")))
+    assert main(["scenario", "check", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown key 'sea.hss'" in err and "did you mean 'sea.hs'" in err and "line 4" in err
