@@ -327,6 +327,20 @@ def cmd_scenario_check(args):
     return 0
 
 
+def cmd_sweep(args):
+    from .sweep import run_sweep
+
+    ds, summaries, executed = run_sweep(args.sweep, workers=args.workers, scheduler=args.scheduler,
+                                        progress=not args.quiet, out_dir=args.out)
+    failed = [s for s in summaries if s.get("status") != "ok"]
+    print(f"{len(summaries)} cases ({executed} run now, {len(summaries) - executed} already complete), "
+          f"{len(failed)} failed")
+    for s in failed:
+        print(f"  case {s['case_id']} {s['values']}: {s.get('reason', '')}")
+    print(f"wrote sweep.nc, sweep.csv and sweep.png in {args.out or 'the sweep output folder'}")
+    return 0 if not failed else 1
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="flapfoil", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -407,6 +421,14 @@ def build_parser():
     cmp_.add_argument("--set", action="append", metavar="KEY=VALUE")
     cmp_.add_argument("--quiet", action="store_true")
     cmp_.set_defaults(func=cmd_compare)
+
+    sw = sub.add_parser("sweep", help="run a sweep of a base scenario on Dask and collect the summaries")
+    sw.add_argument("sweep", help="sweep YAML file")
+    sw.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
+    sw.add_argument("--scheduler", default=None, help="address of an existing dask.distributed scheduler")
+    sw.add_argument("--out", default=None, help="output folder (default: the sweep file's output)")
+    sw.add_argument("--quiet", action="store_true")
+    sw.set_defaults(func=cmd_sweep)
 
     sc = sub.add_parser("scenario", help="scenario files").add_subparsers(dest="scenario_command", required=True)
     chk = sc.add_parser("check", help="validate a scenario without running it")

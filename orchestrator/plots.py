@@ -186,3 +186,36 @@ def plot_thrust_histogram(ds, summary, path, wing_arm=None):
     ax.grid(True, alpha=0.3)
     fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
+
+
+def plot_sweep(ds, sweep, path):
+    """Main figures against the swept axes: mean thrust and significant motions vs the first axis,
+    one line per value of the second, averaged over the others (seeds)."""
+    import numpy as np
+
+    keys = list(sweep.axes)
+    names = [k.replace(".", "__") for k in keys]
+    x = names[0]
+    figs = [f for f in ("mean_thrust_N", "heave_significant_m", "pitch_significant_rad") if f in ds]
+    fig, axes = plt.subplots(1, len(figs), figsize=(4.6 * len(figs), 3.8), constrained_layout=True)
+    for ax, f in zip(np.atleast_1d(axes), figs):
+        da = ds[f]
+        if sweep.mode == "cartesian":
+            others = [n for n in names[2:]]
+            if others:
+                da = da.mean(dim=others)
+            if len(names) > 1:
+                for v in da[names[1]].values:
+                    sel = da.sel({names[1]: v})
+                    ax.plot(sel[x].values, sel.values, "o-", label=f"{keys[1]} = {v}")
+                ax.legend(fontsize=7)
+            else:
+                ax.plot(da[x].values, da.values, "o-")
+        else:
+            ax.plot(ds[x].values, da.values, "o")
+        ax.set_xlabel(keys[0])
+        ax.set_ylabel(f)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"sweep {sweep.name}")
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)

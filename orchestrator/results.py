@@ -66,7 +66,7 @@ def summarise(record, scenario, wing_arm=None, bare=None):
     t = record.time
     keep = t >= scenario.sea.ramp
     c = {k.split(".", 1)[1]: v[keep] for k, v in record.columns.items()}
-    s = {"scenario": scenario.name, "status": "failed" if record.failed else "ok",
+    s = {"scenario": scenario.name, "scenario_digest": scenario.digest(), "status": "failed" if record.failed else "ok",
          "simulated_time_s": float(t[-1]) if t.size else 0.0, "wall_time_s": record.wall_time,
          "realtime_factor": float(t[-1] / record.wall_time) if record.wall_time > 0 and t.size else None,
          "statistics_from_s": scenario.sea.ramp, "macro_step_s": scenario.simulation.step,

@@ -147,7 +147,9 @@ class Scenario(_Section):
     output: Output = Field(default_factory=Output)
 
     def digest(self) -> str:
-        return hashlib.sha256(json.dumps(self.model_dump(mode="json"), sort_keys=True).encode()).hexdigest()[:12]
+        """Hash of what determines the numbers (not the name, description or output folder)."""
+        content = self.model_dump(mode="json", exclude={"name", "description", "output"})
+        return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:12]
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False)
