@@ -78,12 +78,8 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         return True
 
     def internal_state(self):
-        if self._hull is None:
-            return {}
-        return {"x": self._hull.state.tolist(), "t": self._hull.time, "f": list(map(float, self._hull._external))}
+        return {} if self._hull is None else self._hull.snapshot()
 
     def restore_internal_state(self, internal):
         if internal and self._hull is not None:
-            self._hull.state = np.array(internal["x"], dtype=float)
-            self._hull.time = float(internal["t"])
-            self._hull._external = np.array(internal["f"], dtype=float)
+            self._hull.restore(internal)

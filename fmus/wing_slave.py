@@ -81,7 +81,7 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
                                            (self.rotation_centre_x, self.rotation_centre_z), model, self.chi,
                                            bool(self.unsteady), bool(self.include_thrust_moment),
                                            self.water_density)
-            self._waves = self.sea_components(waves)
+            self._probe = self.sea_components(waves).probe(self._wing.x_position, -self._wing.depth, self._wing.speed)
             self._theta_prev = float(self.theta)
             self._theta_rate_prev = 0.0
             self._evaluate(0.0, 0.0)
@@ -89,8 +89,7 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
             self.fail("exit_initialization_mode", 0.0, err)
 
     def _evaluate(self, t, dt):
-        c = self._waves
-        v_inc = float(c.vertical_velocity(t, x=self._wing.x_position, z=-self._wing.depth, speed=self._wing.speed))
+        v_inc = self._probe.values(t)[1]
         # the self-pitch rate and acceleration by backward differences of the theta input
         theta_rate = (float(self.theta) - self._theta_prev) / dt if dt > 0 else 0.0
         theta_acc = (theta_rate - self._theta_rate_prev) / dt if dt > 0 else 0.0

@@ -123,10 +123,13 @@ class CumminsModel:
 
     def accelerations(self, x, u):
         """Heave and pitch accelerations from the state and the force input."""
+        if not hasattr(self, "_inertia_inv"):
+            self._inertia_inv = np.linalg.inv(self.inertia())
+            self._stiffness = self.stiffness()
         n = self.memory_a.shape[0]
         mu = self.memory_c @ x[4:] if n else 0.0
-        rhs = u - self.stiffness() @ x[0:2] - self.speed_damping @ x[2:4] - mu
-        return np.linalg.solve(self.inertia(), rhs)
+        rhs = u - self._stiffness @ x[0:2] - self.speed_damping @ x[2:4] - mu
+        return self._inertia_inv @ rhs
 
     def raos(self, omega):
         """Complex RAOs (heave, pitch) of this time-domain model at wave frequencies omega (e^{+iwt})."""
@@ -174,10 +177,14 @@ class TimeDomainHull:
         self._cache = None
 
     def _wave_terms(self, t):
-        """(excitation force (2,), elevation at the origin) at time t, one phasor evaluation, cached."""
-        if t != self._cache_t:
+        """(excitation force (2,), elevation at the origin) at time t, one phasor evaluation, cached.
+
+        The master passes k h for the start of step k, while the previous step ended at
+        (k - 1) h + h: the same instant up to rounding, so the cache matches within 1e-9 s.
+        """
+        if self._cache_t is None or abs(t - self._cache_t) > 1e-9:
             e = np.exp(1j * self._omega_e * t)
-            r = float(self.waves.ramp(t))
+            r = self.waves.ramp(float(t))
             self._cache = (np.real(e @ self._exc) * r, float(np.real(e @ self._eta)) * r)
             self._cache_t = t
         return self._cache
@@ -207,3 +214,21 @@ class TimeDomainHull:
 
     def accelerations(self):
         return self.model.accelerations(self.state, self.excitation_force(self.time) + self._external)
+
+    def snapshot(self):
+        """Everything that determines the next steps, as JSON-ready data (floats round-trip exactly).
+
+        The cached wave terms are included: they set the next step's start values bit for bit.
+        """
+        cache = None if self._cache_t is None else [self._cache_t, list(map(float, self._cache[0])), self._cache[1]]
+        return {"x": self.state.tolist(), "t": self.time, "f": list(map(float, self._external)), "cache": cache}
+
+    def restore(self, snap):
+        self.state = np.array(snap["x"], dtype=float)
+        self.time = float(snap["t"])
+        self._external = np.array(snap["f"], dtype=float)
+        cache = snap.get("cache")
+        if cache is None:
+            self._cache_t, self._cache = None, None
+        else:
+            self._cache_t, self._cache = float(cache[0]), (np.array(cache[1], dtype=float), float(cache[2]))

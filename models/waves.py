@@ -150,6 +150,10 @@ class WaveComponents:
 
     def ramp(self, t):
         """Cosine ramp factor in [0, 1] at time(s) t [s]."""
+        if isinstance(t, float):  # the per-step path of the FMUs: no array work
+            if t >= self.ramp_duration:
+                return 1.0
+            return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / self.ramp_duration))
         t = np.asarray(t, dtype=float)
         if self.ramp_duration <= 0:
             return np.ones_like(t)
@@ -182,6 +186,10 @@ class WaveComponents:
         w = self._sum(t, c, speed)
         return w * self.ramp(t) if ramped else w
 
+    def probe(self, x=0.0, z=0.0, speed=0.0):
+        """A :class:`WaveProbe` at ship-fixed (x, z) for fast per-step evaluation."""
+        return WaveProbe(self, x, z, speed)
+
     def spectral_moment(self, order, speed=None):
         """Discrete spectral moment m_n = sum_i a_i^2/2 w^n (w_e^n when ``speed`` is given)."""
         freq = self.omega if speed is None else self.encounter_frequency(speed)
@@ -200,6 +208,29 @@ class WaveComponents:
         if np.allclose(ratio, np.round(ratio), rtol=0, atol=1e-9 * ratio.max()):
             return 2 * math.pi / d
         return math.inf
+
+
+class WaveProbe:
+    """Elevation and vertical orbital velocity at one ship-fixed point, phasors computed once.
+
+    The same sums as :meth:`WaveComponents.elevation` and
+    :meth:`WaveComponents.vertical_velocity`, for the FMUs' per-step use.
+    """
+
+    def __init__(self, components: WaveComponents, x=0.0, z=0.0, speed=0.0):
+        if z > 0:
+            raise ValueError(f"z = {z!r}: the probe must be at or below the calm waterline")
+        self.components = components
+        self.omega_e = components.encounter_frequency(speed)
+        c = components.complex_amplitudes(x)
+        self._eta = c
+        self._w = c * (1j * components.omega * np.exp(components.wavenumber * z))
+
+    def values(self, t):
+        """(elevation above the point [m], vertical velocity at the point [m/s]) at time t [s], ramped."""
+        e = np.exp(1j * self.omega_e * t)
+        r = self.components.ramp(float(t))
+        return float(np.real(e @ self._eta)) * r, float(np.real(e @ self._w)) * r
 
 
 @dataclass(frozen=True)

@@ -52,6 +52,16 @@ class CoSimulationError(RuntimeError):
         self.unit, self.time, self.message = unit, time, message
 
 
+class FMIStatusError(RuntimeError):
+    """An FMI call returned error or fatal: the unit, the call and the status."""
+
+    STATUS = {2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+    def __init__(self, unit, call, status):
+        super().__init__(f"{call} returned {self.STATUS.get(status, status)} ({status})")
+        self.unit, self.call, self.status = unit, call, status
+
+
 class FMUUnit:
     """One FMU instance with batched, preallocated setReal/getReal (a thin layer over fmpy's FMI calls)."""
 
@@ -82,6 +92,11 @@ class FMUUnit:
     def instantiate(self):
         self.slave.instantiate()
         self.instantiated = True
+        # the per-step calls go straight to the FMU's C functions (fmpy set their argtypes);
+        # the status is checked here, where the unit and the call are known
+        dll = self.slave.dll
+        self._c = self.slave.component
+        self._set_real, self._get_real, self._do_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
         self.slave.setupExperiment(startTime=0.0)
         self.slave.enterInitializationMode()
 
@@ -103,17 +118,21 @@ class FMUUnit:
     def exit_initialization(self):
         self.slave.exitInitializationMode()
 
+    def _check(self, status, call):
+        if status > 1:  # fmi2Warning = 1
+            raise FMIStatusError(self.name, call, status)
+
     def push(self):
         if self.input_names:
-            self.slave.fmi2SetReal(self.slave.component, self._in_vr, len(self.input_names), self._in_val)
+            self._check(self._set_real(self._c, self._in_vr, len(self.input_names), self._in_val), "fmi2SetReal")
 
     def pull(self):
         if self.output_names:
-            self.slave.fmi2GetReal(self.slave.component, self._out_vr, len(self.output_names), self._out_val)
+            self._check(self._get_real(self._c, self._out_vr, len(self.output_names), self._out_val), "fmi2GetReal")
         return self.outputs
 
     def step(self, t, h):
-        self.slave.fmi2DoStep(self.slave.component, t, h, 1)
+        self._check(self._do_step(self._c, t, h, 1), "fmi2DoStep")
 
     def close(self):
         if self.instantiated:

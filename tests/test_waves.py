@@ -113,3 +113,12 @@ def test_regular_wave_and_ramp():
 def test_bad_sea_parameters_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         SeaState.from_parameters(**kwargs)
+
+
+def test_wave_probe_is_the_same_sum_as_the_components():
+    c = SeaState.from_parameters(hs=3.0, tp=9.0, n_components=60, seed=4, ramp_duration=15.0).components()
+    probe = c.probe(x=15.0, z=-7.0, speed=5.45)
+    for t in (3.0, 14.9, 40.0, 1234.5):
+        eta, w = probe.values(t)
+        assert eta == pytest.approx(float(c.elevation(t, x=15.0, speed=5.45)), rel=1e-12, abs=1e-14)
+        assert w == pytest.approx(float(c.vertical_velocity(t, x=15.0, z=-7.0, speed=5.45)), rel=1e-12, abs=1e-14)
