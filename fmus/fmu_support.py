@@ -12,6 +12,7 @@ import json
 import traceback
 
 from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
 
 UNITS = {
     # name: (kg, m, s, rad) exponents, FMI BaseUnit style
@@ -118,9 +119,9 @@ class SlaveSupport:
     def fail(self, what, time, err):
         """Log the full traceback (pythonfmu passes only the repr to the master) and re-raise with context."""
         tb = traceback.format_exc()
-        try:
+        try:  # reaches the master through the FMI logger (pythonfmu itself passes on only the repr)
             self.log(f"{self.modelName} ({self.instance_name}) failed in {what} at t = {time:.6g} s:\n{tb}",
-                     debug=False)
+                     Fmi2Status.error)
         except Exception:
             pass
         raise RuntimeError(f"{self.modelName} unit {self.instance_name!r}, {what} at t = {time:.6g} s: "

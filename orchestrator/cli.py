@@ -268,12 +268,44 @@ def cmd_foil_tank(args):
     return 0
 
 
-def cmd_run(args):
-    from .run import run_scenario
-    from .scenario import load_scenario
+def _seconds(text):
+    try:
+        return float(text[:-1]) if text.endswith("s") else float(text)
+    except ValueError:
+        raise UserError(f"--checkpoint-every {text!r}: expected simulated seconds, e.g. 600s") from None
 
-    scenario = load_scenario(args.scenario, args.set or ())
-    summary, _, out = run_scenario(scenario, args.out, progress=not args.quiet, source=args.scenario)
+
+def cmd_run(args):
+    import json
+
+    from .run import CHECKPOINT, run_scenario
+    from .scenario import load_scenario, scenario_from_dict
+
+    if args.resume:
+        folder = Path(args.resume)
+        if not (folder / CHECKPOINT).is_file() or not (folder / "scenario.json").is_file():
+            raise UserError(f"--resume {folder}: no checkpoint of a run there (expected {CHECKPOINT} and scenario.json)")
+        scenario = scenario_from_dict(json.loads((folder / "scenario.json").read_text()), str(folder / "scenario.json"))
+        out = folder
+    else:
+        if not args.scenario:
+            raise UserError("run: expected a scenario file (or --resume DIR)")
+        scenario = load_scenario(args.scenario, args.set or ())
+        out = args.out
+    every = _seconds(args.checkpoint_every) if args.checkpoint_every else None
+    if every is not None and every <= 0:
+        raise UserError(f"--checkpoint-every {args.checkpoint_every}: expected a positive time")
+    if every is not None:
+        from .run import default_output_dir
+        from .results import _atomic_write
+        from .scenario import check_against_hull
+
+        check_against_hull(scenario, args.scenario)
+        target = Path(out) if out else default_output_dir(scenario)
+        _atomic_write(target / "scenario.json", lambda p: p.write_text(json.dumps(scenario.model_dump(mode="json"))))
+        out = target
+    summary, _, out = run_scenario(scenario, out, progress=not args.quiet, source=args.scenario or args.resume,
+                                   checkpoint_every=every, resume=bool(args.resume))
     _print_summary(summary)
     print(f"results in {out}/: timeseries.nc, summary.json" + (", timeseries.png, spectra.png, thrust_histogram.png"
                                                               if scenario.output.plots else ""))
@@ -410,7 +442,10 @@ def build_parser():
     tank.add_argument("--out", default="results/tank", help="output directory for the PNG and CSV")
     tank.set_defaults(func=cmd_foil_tank)
     run = sub.add_parser("run", help="co-simulate a scenario (Hull, PitchController and Wing FMUs via fmpy)")
-    run.add_argument("scenario", help="scenario YAML file")
+    run.add_argument("scenario", nargs="?", help="scenario YAML file")
+    run.add_argument("--checkpoint-every", default=None, metavar="SECONDS",
+                     help="save the FMU states every so many simulated seconds (e.g. 600s)")
+    run.add_argument("--resume", default=None, metavar="DIR", help="continue a killed run from its checkpoint")
     run.add_argument("--out", default=None, help="output directory (default: output.directory or results/NAME)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key, e.g. sea.hs=3")
     run.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -21,13 +21,14 @@ from __future__ import annotations
 
 import ctypes
 import math
+from collections import deque
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
 
 from flapfoil.models.constants import KNOT
 
@@ -62,6 +63,10 @@ class FMIStatusError(RuntimeError):
         self.unit, self.call, self.status = unit, call, status
 
 
+#: instances that may not be freed (after fmi2Fatal), kept referenced so their callbacks stay valid
+_ABANDONED = []
+
+
 class FMUUnit:
     """One FMU instance with batched, preallocated setReal/getReal (a thin layer over fmpy's FMI calls)."""
 
@@ -89,9 +94,23 @@ class FMUUnit:
             arr[i] = self.variables[n].valueReference
         return arr
 
+    def _logger(self, env, instance, status, category, message):
+        try:
+            text = message.decode("utf-8", "replace") if message else ""
+        except Exception:
+            text = repr(message)
+        self.messages.append(text)
+
     def instantiate(self):
-        self.slave.instantiate()
+        # our own logger callback keeps the FMU's messages (tracebacks of failing slaves) for the error report
+        self.messages = deque(maxlen=20)
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
+        self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        self._callbacks.freeMemory = defaultCallbacks.freeMemory
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.instantiated = True
+        self.worst_status = 0
         # the per-step calls go straight to the FMU's C functions (fmpy set their argtypes);
         # the status is checked here, where the unit and the call are known
         dll = self.slave.dll
@@ -120,6 +139,7 @@ class FMUUnit:
 
     def _check(self, status, call):
         if status > 1:  # fmi2Warning = 1
+            self.worst_status = max(self.worst_status, status)
             raise FMIStatusError(self.name, call, status)
 
     def push(self):
@@ -135,16 +155,26 @@ class FMUUnit:
         self._check(self._do_step(self._c, t, h, 1), "fmi2DoStep")
 
     def close(self):
-        if self.instantiated:
+        """Terminate and free, as far as the FMI state machine allows after an error.
+
+        After fmi2Error only fmi2FreeInstance may be called; after fmi2Fatal nothing may be called
+        on the instance, so it is left as it is (and its logger callback kept alive for good).
+        """
+        if not self.instantiated:
+            return
+        self.instantiated = False
+        if self.worst_status >= 4:
+            _ABANDONED.append((self.slave, self._callbacks))
+            return
+        if self.worst_status < 3:
             try:
                 self.slave.terminate()
             except Exception:
                 pass
-            try:
-                self.slave.freeInstance()
-            except Exception:
-                pass
-            self.instantiated = False
+        try:
+            self.slave.freeInstance()
+        except Exception:
+            _ABANDONED.append((self.slave, self._callbacks))
 
 
 def sea_parameters(scenario: Scenario, length):
@@ -268,7 +298,14 @@ class CoSimulation:
         return controller_unit(spec, CONTROLLER_ROLES)
 
     # --- the run ------------------------------------------------------------------
-    def run(self, with_wing=None, progress=False, duration=None):
+    def run(self, with_wing=None, progress=False, duration=None, checkpoint=None, checkpoint_every=600.0,
+            resume=None):
+        """Step the units over the scenario's duration; returns a :class:`RunRecord` (never raises on a
+        unit's failure: the record says ``failed`` and why).
+
+        checkpoint: a :class:`Checkpoint` saved every ``checkpoint_every`` simulated seconds;
+        resume: a :class:`Checkpoint` to continue from (same scenario).
+        """
         s = self.scenario.simulation
         with_wing = self.scenario.wing.enabled if with_wing is None else with_wing
         duration = s.duration if duration is None else duration
@@ -314,8 +351,13 @@ class CoSimulation:
                 hull.inputs[:] = wing.outputs[:2]
             hull.push()
             self._record(data, 0, hull, ctl, wing)
-            check_every = max(1, int(round(1.0 / h)))
-            for k in range(n):
+            checkpoint_steps = max(1, int(round(checkpoint_every / h))) if checkpoint is not None else 0
+            start = 0
+            if resume is not None:
+                start = resume.restore(units, data, names)
+                hull.inputs[:] = wing.outputs[:2] if with_wing else 0.0
+                hull.push()
+            for k in range(start, n):
                 t = k * h
                 if jacobi and with_wing:
                     current = "hull"
@@ -352,9 +394,12 @@ class CoSimulation:
                         current = "hull"
                         hull.push()
                 self._record(data, k + 1, hull, ctl, wing)
-                if (k + 1) % check_every == 0:
-                    self._check_finite(data, k + 1, names, t + h)
+                self._check_finite(data, k + 1, names, t + h)
+                if (k + 1) % 20 == 0:
                     bar.update(t + h, time.perf_counter() - t_wall)
+                if checkpoint is not None and (k + 1) % checkpoint_steps == 0 and k + 1 < n:
+                    current = "checkpoint"
+                    checkpoint.save(units, data, k + 1, names)
             self._check_finite(data, n, names, n * h)
             record.steps_done = n
         except ScenarioError:
@@ -362,8 +407,14 @@ class CoSimulation:
         except CoSimulationError as err:
             record.failed = str(err)
             record.steps_done = int(round(err.time / h))
-        except Exception as err:  # an FMI call failed: name the unit and the time
-            record.failed = str(CoSimulationError(current, t, f"{type(err).__name__}: {err}"))
+        except Exception as err:  # an FMI call failed: name the unit and the time, and pass on its own report
+            unit = units.get(current)
+            status = getattr(err, "status", None)
+            if unit is not None and isinstance(status, int):
+                unit.worst_status = max(getattr(unit, "worst_status", 0), status)
+            detail = "\n".join(unit.messages) if unit is not None and getattr(unit, "messages", None) else ""
+            record.failed = str(CoSimulationError(current, t, f"{type(err).__name__}: {err}"
+                                                  + (f"\n{detail}" if detail else "")))
             record.steps_done = k if "k" in locals() else 0
         finally:
             bar.close()
@@ -403,6 +454,70 @@ class CoSimulation:
             bad = names[int(np.flatnonzero(~np.isfinite(row))[0])]
             unit, var = bad.split(".", 1)
             raise CoSimulationError(unit, t, f"output {var!r} is not finite ({row[names.index(bad)]})")
+
+
+class Checkpoint:
+    """FMU states (serialised by the FMUs themselves) and the master's record, in one file, atomically.
+
+    Restoring sets each unit's FMU state after a normal initialisation, then the master's record
+    and the units' last outputs, so the run continues exactly where it stopped.
+    """
+
+    def __init__(self, path, scenario_digest):
+        self.path = Path(path)
+        self.digest = scenario_digest
+
+    def save(self, units, data, k, names):
+        import json
+        import os
+        import tempfile
+
+        states = {}
+        for name, u in units.items():
+            if not u.md.coSimulation.canGetAndSetFMUstate or not u.md.coSimulation.canSerializeFMUstate:
+                raise CoSimulationError(name, k, "its FMU cannot save its state (canGetAndSetFMUstate/"
+                                                 "canSerializeFMUstate false): no checkpoints with this unit")
+            s = u.slave.getFMUstate()
+            states[name] = np.frombuffer(bytes(u.slave.serializeFMUstate(s)), dtype=np.uint8)
+            u.slave.freeFMUstate(s)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".checkpoint.", suffix=".npz", dir=self.path.parent)
+        os.close(fd)
+        try:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, data=data[: k + 1], step=np.array(k), names=np.array(names),
+                         meta=np.array(json.dumps({"digest": self.digest, "units": list(states)})),
+                         **{f"state_{n}": v for n, v in states.items()})
+            os.replace(tmp, self.path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+
+    def exists(self):
+        return self.path.is_file()
+
+    def restore(self, units, data, names):
+        import json
+
+        with np.load(self.path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            if meta["digest"] != self.digest:
+                raise ScenarioError(f"checkpoint {self.path}: made for another scenario (digest {meta['digest']}, "
+                                    f"this one {self.digest}); expected the scenario the run started with")
+            if list(z["names"]) != list(names):
+                raise ScenarioError(f"checkpoint {self.path}: recorded variables differ from this run's")
+            k = int(z["step"])
+            data[: k + 1] = z["data"]
+            for name, u in units.items():
+                blob = z[f"state_{name}"].tobytes()
+                u.slave.setFMUstate(u.slave.deSerializeFMUstate(blob))
+        row = data[k]
+        hull = units["hull"]
+        hull.outputs[:] = row[: hull.outputs.size]
+        if "controller" in units:
+            units["controller"].outputs[0] = row[hull.outputs.size]
+            units["wing"].outputs[:] = row[hull.outputs.size + 1:]
+        return k
 
 
 class _ProgressBar:

@@ -4,20 +4,33 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .master import CoSimulation
+from .master import Checkpoint, CoSimulation
 from .results import record_to_dataset, summarise, write_results
-from .scenario import Scenario, check_against_hull
+from .scenario import Scenario, ScenarioError, check_against_hull
 
 
 def default_output_dir(scenario: Scenario) -> Path:
     return Path(scenario.output.directory or Path("results") / scenario.name)
 
 
-def run_scenario(scenario: Scenario, out_dir=None, progress=False, source="scenario", write=True):
-    """Co-simulate ``scenario``; returns (summary dict, dataset, output folder). Raises ScenarioError on bad input."""
+CHECKPOINT = "checkpoint.npz"
+
+
+def run_scenario(scenario: Scenario, out_dir=None, progress=False, source="scenario", write=True,
+                 checkpoint_every=None, resume=False):
+    """Co-simulate ``scenario``; returns (summary dict, dataset, output folder). Raises ScenarioError on bad input.
+
+    checkpoint_every [s of simulated time]: save the FMU states to OUT/checkpoint.npz that often;
+    resume: continue from OUT/checkpoint.npz (written by a run of the same scenario).
+    """
     db = check_against_hull(scenario, source)
+    out = Path(out_dir) if out_dir else default_output_dir(scenario)
     sim = CoSimulation(scenario, db)
-    record = sim.run(progress=progress)
+    checkpoint = Checkpoint(out / CHECKPOINT, scenario.digest())
+    if resume and not checkpoint.exists():
+        raise ScenarioError(f"--resume {out}: no {CHECKPOINT} there to continue from")
+    record = sim.run(progress=progress, checkpoint=checkpoint if checkpoint_every else None,
+                     checkpoint_every=checkpoint_every or 600.0, resume=checkpoint if resume else None)
     bare = None
     arm = scenario.wing.x_position - sim.x_r
     if scenario.wing.enabled and scenario.simulation.compare_without_wing and not record.failed:
@@ -25,7 +38,8 @@ def run_scenario(scenario: Scenario, out_dir=None, progress=False, source="scena
     stride = int(round(scenario.simulation.output_interval / scenario.simulation.step))
     dataset = record_to_dataset(record, scenario, stride, bare)
     summary = summarise(record, scenario, arm if scenario.wing.enabled else None, bare)
-    out = Path(out_dir) if out_dir else default_output_dir(scenario)
     if write:
         write_results(out, dataset, summary, plots=scenario.output.plots, wing_arm=arm)
+        if not record.failed and checkpoint.exists():
+            checkpoint.path.unlink()  # the run is complete: nothing left to resume
     return summary, dataset, out
