@@ -139,7 +139,8 @@ def _complete_model_description(src_fmu: Path, dst_fmu: Path, spec: UnitSpec, di
     with zipfile.ZipFile(src_fmu) as zin:
         md = ET.fromstring(zin.read("modelDescription.xml"))
         units_of = _units_by_variable(zin, spec)
-        md.set("generationTool", f"flapfoil {__version__} (pythonfmu), embedded sources {digest}")
+        md.set("generationTool", f"flapfoil {__version__} (pythonfmu)")
+        md.set("version", digest)  # the content hash of the embedded sources
         # UnitDefinitions follow CoSimulation (FMI 2.0 schema order)
         used = sorted({u for u in units_of.values()})
         unit_defs = ET.Element("UnitDefinitions")

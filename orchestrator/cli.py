@@ -373,6 +373,33 @@ def cmd_sweep(args):
     return 0 if not failed else 1
 
 
+def cmd_fmu_docs(args):
+    from flapfoil.fmus.docs import fmu_documentation
+
+    from .fmu_cache import ensure_fmu
+
+    text = fmu_documentation([ensure_fmu(u)[0] for u in ("hull", "wing", "controller", "prescribed_motion")])
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(text)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_export(args):
+    from .export import export_osp, export_ssp
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set or ())
+    if args.format == "osp":
+        out = export_osp(scenario, args.target, source=args.scenario)
+        print(f"wrote {out}/: OspSystemStructure.xml, Hull/PitchController/Wing .fmu and _OspModelDescription.xml; "
+              "open it in OSP's tools or run it with libcosim (cosim run / libcosimpy)")
+    else:
+        out = export_ssp(scenario, args.target, source=args.scenario)
+        print(f"wrote {out} (SSP 1.0: SystemStructure.ssd with parameter values, FMUs in resources/)")
+    return 0
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="flapfoil", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -396,6 +423,17 @@ def build_parser():
     fb.add_argument("--out", default="build/fmus", help="output directory")
     fb.add_argument("--units", default=None, help="comma-separated units (default: all)")
     fb.set_defaults(func=cmd_fmu_build)
+
+    fd = fmu.add_parser("docs", help="write the FMUs' variable documentation from their model descriptions")
+    fd.add_argument("--out", default="docs/fmus.md")
+    fd.set_defaults(func=cmd_fmu_docs)
+
+    ex = sub.add_parser("export", help="export a scenario's system for other simulators")
+    ex.add_argument("format", choices=["osp", "ssp"], help="osp: a folder for libcosim / OSP; ssp: an .ssp archive")
+    ex.add_argument("scenario")
+    ex.add_argument("target", help="folder (osp) or .ssp file (ssp)")
+    ex.add_argument("--set", action="append", metavar="KEY=VALUE")
+    ex.set_defaults(func=cmd_export)
 
     hydro = sub.add_parser("hydro", help="hydrodynamic database").add_subparsers(dest="hydro_command", required=True)
     build = hydro.add_parser("build", help="solve the BEM problems (Capytaine) and write the NetCDF database")

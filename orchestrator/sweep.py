@@ -185,7 +185,10 @@ def _prebuild_fmus():
 
 
 def _execute(todo, cases_dir, workers, scheduler, progress):
-    from dask.distributed import Client, LocalCluster, as_completed
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise SweepError("sweeps run on Dask: pip install 'flapfoil[dask]' (dask[distributed])") from None
 
     cluster = None
     if scheduler:

@@ -1,0 +1,225 @@
+"""Export a scenario's system for other simulators: OSP (libcosim) and SSP 1.0.
+
+The exported system is the same one the master runs: the same FMUs (from the
+cache), the same parameter values (from :class:`master.CoSimulation`) and the
+same connections.  libcosim's fixed-step algorithm steps all units in
+parallel, so an export runs like the master's ``jacobi`` coupling.
+"""
+
+from __future__ import annotations
+
+import shutil
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from .master import CONTROLLER_ROLES, HULL_OUT, WING_IN, CoSimulation
+from .scenario import Scenario, ScenarioError, check_against_hull
+
+OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
+OSP_MD_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.0"
+SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+
+#: FMI unit name -> OSP BaseUnit exponents (FMI style)
+OSP_UNITS = {"N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "m": {"m": 1},
+             "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1}, "rad/s": {"rad": 1, "s": -1}}
+
+#: the OSP interface of each unit: group type, group name, variables (and, for ports, the nested groups)
+OSP_GROUPS = {
+    "Hull": [
+        ("LinearMechanicalPort", "heave_port", [("Force", "heave_force_in", ["external_heave_force"]),
+                                                ("LinearVelocity", "heave_velocity_out", ["heave_velocity"])]),
+        ("AngularMechanicalPort", "pitch_port", [("Torque", "pitch_moment_in", ["external_pitch_moment"]),
+                                                 ("AngularVelocity", "pitch_velocity_out", ["pitch_velocity"])]),
+        ("LinearDisplacement", "heave_displacement", ["heave"]),
+        ("AngularDisplacement", "pitch_displacement", ["pitch"]),
+        ("LinearDisplacement", "wave_elevation", ["wave_elevation"]),
+    ],
+    "Wing": [
+        ("LinearMechanicalPort", "heave_port", [("Force", "heave_force_out", ["heave_force"]),
+                                                ("LinearVelocity", "heave_velocity_in", ["heave_velocity"])]),
+        ("AngularMechanicalPort", "pitch_port", [("Torque", "pitch_moment_out", ["pitch_moment"]),
+                                                 ("AngularVelocity", "pitch_velocity_in", ["pitch_velocity"])]),
+        ("Force", "thrust", ["thrust"]),
+        ("AngularDisplacement", "self_pitch", ["theta"]),
+        ("AngularDisplacement", "angle_of_attack", ["angle_of_attack"]),
+    ],
+    "PitchController": [
+        ("AngularDisplacement", "self_pitch_command", ["theta"]),
+        ("LinearVelocity", "heave_velocity_in", ["heave_velocity"]),
+        ("AngularVelocity", "pitch_velocity_in", ["pitch_velocity"]),
+        ("LinearVelocity", "speed_in", ["speed"]),
+    ],
+}
+
+
+def system_of(scenario: Scenario, source="scenario"):
+    """(units: {instance: (model name, fmu path, parameters)}, connections: [(from, var, to, var)], step)."""
+    from .fmu_cache import ensure_fmu
+
+    if not scenario.wing.enabled:
+        raise ScenarioError(f"{source}: the export couples hull, controller and wing; key 'wing.enabled' is false")
+    if scenario.controller.fmu is not None:
+        raise ScenarioError(f"{source}: key 'controller.fmu': export a built-in controller (the foreign FMU's own "
+                            "interface is not described here)")
+    db = check_against_hull(scenario, source)
+    sim = CoSimulation(scenario, db)
+    controller_params = dict(sim.controller_parameters())
+    controller_params["speed"] = sim.speed  # a constant input of the controller: set as its initial value
+    units = {"hull": ("Hull", ensure_fmu("hull", (scenario.ship.hull,))[0], sim.hull_parameters()),
+             "controller": ("PitchController", ensure_fmu("controller")[0], controller_params),
+             "wing": ("Wing", ensure_fmu("wing")[0], sim.wing_parameters())}
+    connections = [("hull", v, "controller", v) for v in CONTROLLER_ROLES[:4]]
+    connections += [("hull", v, "wing", v) for v in WING_IN[:6]]
+    connections += [("controller", "theta", "wing", "theta"),
+                    ("wing", "heave_force", "hull", "external_heave_force"),
+                    ("wing", "pitch_moment", "hull", "external_pitch_moment")]
+    assert all(v in HULL_OUT for f, v, _, _ in connections if f == "hull")
+    return units, connections, scenario.simulation.step
+
+
+def _typed_value(md_vars, name, value):
+    var = md_vars[name]
+    if var.type == "Real":
+        return "Real", repr(float(value))
+    if var.type == "Integer":
+        return "Integer", str(int(value))
+    if var.type == "Boolean":
+        return "Boolean", "true" if value else "false"
+    return "String", str(value)
+
+
+def export_osp(scenario: Scenario, out_dir, source="scenario"):
+    """Write the FMUs, OspSystemStructure.xml and one <Model>_OspModelDescription.xml per FMU."""
+    units, connections, step = system_of(scenario, source)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    root = ET.Element(f"{{{OSP_NS}}}OspSystemStructure", version="0.1")
+    ET.SubElement(root, f"{{{OSP_NS}}}StartTime").text = "0.0"
+    ET.SubElement(root, f"{{{OSP_NS}}}BaseStepSize").text = repr(step)
+    ET.SubElement(root, f"{{{OSP_NS}}}Algorithm").text = "fixedStep"
+    sims = ET.SubElement(root, f"{{{OSP_NS}}}Simulators")
+    for instance, (model, fmu, params) in units.items():
+        shutil.copy2(fmu, out / f"{model}.fmu")
+        md_vars = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+        s = ET.SubElement(sims, f"{{{OSP_NS}}}Simulator", name=instance, source=f"{model}.fmu")
+        init = ET.SubElement(s, f"{{{OSP_NS}}}InitialValues")
+        for key, value in params.items():
+            kind, text = _typed_value(md_vars, key, value)
+            iv = ET.SubElement(init, f"{{{OSP_NS}}}InitialValue", variable=key)
+            ET.SubElement(iv, f"{{{OSP_NS}}}{kind}", value=text)
+        _write_osp_model_description(out / f"{model}_OspModelDescription.xml", model, md_vars)
+    conns = ET.SubElement(root, f"{{{OSP_NS}}}Connections")
+    for a, va, b, vb in connections:
+        c = ET.SubElement(conns, f"{{{OSP_NS}}}VariableConnection")
+        ET.SubElement(c, f"{{{OSP_NS}}}Variable", simulator=a, name=va)
+        ET.SubElement(c, f"{{{OSP_NS}}}Variable", simulator=b, name=vb)
+    _write_xml(root, out / "OspSystemStructure.xml", OSP_NS)
+    return out
+
+
+def _write_xml(root, path, default_ns):
+    """Write with ``default_ns`` as the default namespace (no ns0: prefixes: libcosim's reader wants none)."""
+    ET.register_namespace("", default_ns)
+    ET.indent(root)
+    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+
+
+def _write_osp_model_description(path, model, md_vars):
+    root = ET.Element(f"{{{OSP_MD_NS}}}ospModelDescription", version="1.0")
+    units = ET.SubElement(root, f"{{{OSP_MD_NS}}}UnitDefinitions")
+    used = set()
+    groups = ET.SubElement(root, f"{{{OSP_MD_NS}}}VariableGroups")
+
+    def group(parent, kind, name, content):
+        g = ET.SubElement(parent, f"{{{OSP_MD_NS}}}{kind}", name=name)
+        for item in content:
+            if isinstance(item, tuple):
+                group(g, *item)
+            else:
+                unit = md_vars[item].unit
+                used.add(unit)
+                ET.SubElement(g, f"{{{OSP_MD_NS}}}Variable", ref=item, unit=unit)
+
+    for kind, name, content in OSP_GROUPS[model]:
+        group(groups, kind, name, content)
+    for unit in sorted(used):
+        u = ET.SubElement(units, f"{{{OSP_MD_NS}}}Unit", name=unit)
+        ET.SubElement(u, f"{{{OSP_MD_NS}}}BaseUnit", {**{k: str(v) for k, v in OSP_UNITS[unit].items()},
+                                                      "factor": "1", "offset": "0"})
+    _write_xml(root, path, OSP_MD_NS)
+
+
+def export_ssp(scenario: Scenario, path, source="scenario"):
+    """Write an SSP 1.0 archive: SystemStructure.ssd (components, connectors, connections, parameter
+    values inline) and the FMUs under resources/."""
+    units, connections, step = system_of(scenario, source)
+    path = Path(path)
+    for ns, prefix in ((SSD_NS, "ssd"), (SSC_NS, "ssc"), (SSV_NS, "ssv")):
+        ET.register_namespace(prefix, ns)
+    root = ET.Element(f"{{{SSD_NS}}}SystemStructureDescription", version="1.0", name=scenario.name)
+    system = ET.SubElement(root, f"{{{SSD_NS}}}System", name="flapfoil")
+    elements = ET.SubElement(system, f"{{{SSD_NS}}}Elements")
+    files = {}
+    for instance, (model, fmu, params) in units.items():
+        md = read_model_description(str(fmu))
+        md_vars = {v.name: v for v in md.modelVariables}
+        comp = ET.SubElement(elements, f"{{{SSD_NS}}}Component", name=instance, source=f"resources/{model}.fmu",
+                             type="application/x-fmu-sharedlibrary")
+        connectors = ET.SubElement(comp, f"{{{SSD_NS}}}Connectors")
+        for v in md.modelVariables:
+            if v.causality in ("input", "output", "parameter"):
+                kind = {"parameter": "parameter"}.get(v.causality, v.causality)
+                c = ET.SubElement(connectors, f"{{{SSD_NS}}}Connector", name=v.name, kind=kind)
+                ET.SubElement(c, f"{{{SSC_NS}}}{v.type}")
+        bindings = ET.SubElement(comp, f"{{{SSD_NS}}}ParameterBindings")
+        binding = ET.SubElement(bindings, f"{{{SSD_NS}}}ParameterBinding")
+        values = ET.SubElement(binding, f"{{{SSD_NS}}}ParameterValues")
+        pset = ET.SubElement(values, f"{{{SSV_NS}}}ParameterSet", version="1.0", name=f"{instance}_parameters")
+        plist = ET.SubElement(pset, f"{{{SSV_NS}}}Parameters")
+        for key, value in params.items():
+            kind, text = _typed_value(md_vars, key, value)
+            p = ET.SubElement(plist, f"{{{SSV_NS}}}Parameter", name=key)
+            ET.SubElement(p, f"{{{SSV_NS}}}{kind}", value=text)
+        files[f"resources/{model}.fmu"] = fmu
+    conns = ET.SubElement(system, f"{{{SSD_NS}}}Connections")
+    for a, va, b, vb in connections:
+        ET.SubElement(conns, f"{{{SSD_NS}}}Connection", startElement=a, startConnector=va, endElement=b,
+                      endConnector=vb)
+    annotations = ET.SubElement(root, f"{{{SSD_NS}}}DefaultExperiment", startTime="0.0",
+                                stopTime=repr(scenario.simulation.duration))
+    del annotations
+    ET.indent(root)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".ssp.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", ET.tostring(root, encoding="utf-8", xml_declaration=True))
+        for arc, src in files.items():
+            z.write(src, arcname=arc)
+    tmp.replace(path)
+    return path
+
+
+def read_ssp(path):
+    """Read an exported .ssp back: {instance: (fmu member, {parameter: value})}, connections, stop time."""
+    with zipfile.ZipFile(path) as z:
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+    ns = {"ssd": SSD_NS, "ssv": SSV_NS}
+    comps = {}
+    for comp in root.iterfind(".//ssd:Component", ns):
+        params = {}
+        for p in comp.iterfind(".//ssv:Parameter", ns):
+            (child,) = list(p)
+            tag = child.tag.split("}")[1]
+            text = child.get("value")
+            params[p.get("name")] = {"Real": float, "Integer": int, "Boolean": lambda s: s == "true",
+                                     "String": str}[tag](text)
+        comps[comp.get("name")] = (comp.get("source"), params)
+    conns = [(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+             for c in root.iterfind(".//ssd:Connection", ns)]
+    exp = root.find("ssd:DefaultExperiment", ns)
+    return comps, conns, float(exp.get("stopTime")) if exp is not None else None

@@ -1,0 +1,247 @@
+"""FMUs other simulators run: OSP/libcosim and SSP export, compliance, a C controller, a bare Python."""
+
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+from flapfoil.orchestrator.export import OSP_MD_NS, OSP_NS, export_osp, export_ssp, read_ssp
+from flapfoil.orchestrator.fmu_cache import ensure_fmu
+from flapfoil.orchestrator.run import run_scenario
+from flapfoil.orchestrator.scenario import load_scenario, scenario_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper_ss5_10p6kn.yaml"
+# values away from every default, so an exporter that dropped a parameter would be caught
+SETS = ["simulation.duration=60", "sea.hs=3.0", "sea.seed=7", "controller.feathering=0.3",
+        "simulation.compare_without_wing=false", "output.plots=false"]
+
+
+@pytest.fixture(autouse=True)
+def fmu_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+
+
+def jacobi_reference(scenario):
+    s = scenario.model_copy(deep=True)
+    s.simulation.algorithm = "jacobi"
+    s.simulation.output_interval = s.simulation.step
+    return run_scenario(s, write=False)[1]
+
+
+def run_in_libcosim(execution, folder_fmus, signals, duration):
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimObserver import CosimObserver
+
+    index = {(s.name.decode() if isinstance(s.name, bytes) else s.name): s.index for s in execution.slave_infos()}
+    observer = CosimObserver.create_time_series(buffer_size=int(duration / 0.05) + 10)
+    execution.add_observer(observer)
+    vrs = {}
+    for inst, model, name in signals:
+        vr = {v.name: v.valueReference for v in read_model_description(str(folder_fmus[model])).modelVariables}[name]
+        vrs[(inst, name)] = vr
+        observer.start_time_series(index[inst], vr, CosimVariableType.REAL)
+    assert execution.simulate_until(int(round(duration * 1e9)))
+    out = {}
+    n = int(round(duration / 0.05)) + 1
+    for inst, model, name in signals:
+        times, steps, values = observer.time_series_real_samples(index[inst], vrs[(inst, name)], from_step=0,
+                                                                 sample_count=n + 5)
+        out[name] = (np.array(times) / 1e9, np.array(values))
+    return out
+
+
+SIGNALS = [("hull", "Hull", "heave"), ("hull", "Hull", "pitch"), ("wing", "Wing", "thrust")]
+
+
+def assert_same_series(lib, reference):
+    for name, (t, values) in lib.items():
+        ours = np.interp(t, reference.time.values, reference[name].values)
+        scale = np.abs(reference[name].values).max()
+        assert t[-1] >= 59.9
+        assert np.max(np.abs(values - ours)) <= 1e-9 * scale, name
+
+
+def test_osp_export_runs_in_libcosim_like_the_jacobi_master(tmp_path):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    log_output_level(CosimLogLevel.ERROR)
+    scenario = load_scenario(PAPER, SETS)
+    folder = export_osp(scenario, tmp_path / "osp")
+    execution = CosimExecution.from_osp_config_file(str(folder))
+    assert execution.num_slaves() == 3
+    lib = run_in_libcosim(execution, {m: folder / f"{m}.fmu" for m in ("Hull", "Wing")}, SIGNALS, 60.0)
+    assert_same_series(lib, jacobi_reference(scenario))
+
+
+def test_osp_model_descriptions_declare_typed_groups_with_matching_units(tmp_path):
+    folder = export_osp(load_scenario(PAPER, SETS), tmp_path / "osp")
+    structure = ET.parse(folder / "OspSystemStructure.xml").getroot()
+    assert structure.find(f"{{{OSP_NS}}}Algorithm").text == "fixedStep"
+    expected_unit = {"Force": "N", "Torque": "N.m", "LinearVelocity": "m/s", "AngularVelocity": "rad/s",
+                     "LinearDisplacement": "m", "AngularDisplacement": "rad"}
+    seen_ports = set()
+    for model in ("Hull", "Wing", "PitchController"):
+        md = {v.name: v for v in read_model_description(str(folder / f"{model}.fmu")).modelVariables}
+        root = ET.parse(folder / f"{model}_OspModelDescription.xml").getroot()
+        units = {u.get("name") for u in root.iter(f"{{{OSP_MD_NS}}}Unit")}
+        for group in root.find(f"{{{OSP_MD_NS}}}VariableGroups").iter():
+            kind = group.tag.split("}")[1]
+            if kind in ("LinearMechanicalPort", "AngularMechanicalPort"):
+                children = sorted(c.tag.split("}")[1] for c in group)
+                assert children == (["Force", "LinearVelocity"] if kind.startswith("Linear") else
+                                    ["AngularVelocity", "Torque"])
+                seen_ports.add((model, kind))
+            if kind in expected_unit:
+                for var in group.findall(f"{{{OSP_MD_NS}}}Variable"):
+                    name = var.get("ref")
+                    assert name in md, (model, name)
+                    assert var.get("unit") == md[name].unit == expected_unit[kind], (model, name, kind)
+                    assert var.get("unit") in units
+    assert {("Hull", "LinearMechanicalPort"), ("Wing", "LinearMechanicalPort"),
+            ("Hull", "AngularMechanicalPort"), ("Wing", "AngularMechanicalPort")} <= seen_ports
+    # every connection joins an output to an input that exist
+    for conn in structure.iter(f"{{{OSP_NS}}}VariableConnection"):
+        (a, b) = conn.findall(f"{{{OSP_NS}}}Variable")
+        fmus = {s.get("name"): s.get("source") for s in structure.iter(f"{{{OSP_NS}}}Simulator")}
+        va = {v.name: v for v in read_model_description(str(folder / fmus[a.get("simulator")])).modelVariables}
+        vb = {v.name: v for v in read_model_description(str(folder / fmus[b.get("simulator")])).modelVariables}
+        assert va[a.get("name")].causality == "output" and vb[b.get("name")].causality == "input"
+
+
+def test_ssp_export_reads_back_and_runs(tmp_path):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    log_output_level(CosimLogLevel.ERROR)
+    scenario = load_scenario(PAPER, SETS)
+    path = export_ssp(scenario, tmp_path / "system.ssp")
+    components, connections, stop = read_ssp(path)
+    assert stop == 60.0 and len(connections) == 13
+    assert components["hull"][1]["significant_wave_height"] == 3.0 and components["hull"][1]["seed"] == 7
+    assert components["controller"][1]["feathering"] == 0.3
+    execution = CosimExecution.from_ssp_file(str(path), step_size=int(round(scenario.simulation.step * 1e9)))
+    with zipfile.ZipFile(path) as z:
+        z.extractall(tmp_path / "unzipped")
+    fmus = {m: tmp_path / "unzipped" / "resources" / f"{m}.fmu" for m in ("Hull", "Wing")}
+    assert_same_series(run_in_libcosim(execution, fmus, SIGNALS, 60.0), jacobi_reference(scenario))
+
+
+@pytest.mark.parametrize("unit", ["hull", "wing", "controller", "prescribed_motion"])
+def test_fmus_pass_fmpy_and_the_fmu_manipulation_toolbox_checker(unit):
+    fmu = ensure_fmu(unit)[0]
+    assert validate_fmu(str(fmu)) == []
+    tool = Path(sys.executable).with_name("fmutool")
+    out = subprocess.run([str(tool), "-input", str(fmu), "-check"], capture_output=True, text=True)
+    text = out.stdout + out.stderr
+    assert "compliant with FMI-2.0" in text and "No semantic error" in text, text
+    md = read_model_description(str(fmu))
+    assert md.defaultExperiment is not None and md.generationTool.startswith("flapfoil")
+    assert all(v.description for v in md.modelVariables)
+    assert all(v.unit for v in md.modelVariables if v.type == "Real")
+
+
+def test_fmu_documentation_is_generated_from_the_model_descriptions():
+    from flapfoil.fmus.docs import fmu_documentation
+
+    text = fmu_documentation([ensure_fmu(u)[0] for u in ("hull", "wing", "controller", "prescribed_motion")])
+    assert (ROOT / "docs" / "fmus.md").read_text() == text, "docs/fmus.md is stale: run `flapfoil fmu docs`"
+
+
+def build_c_controller(tmp_path):
+    import fmpy
+
+    src = ROOT / "tests" / "data" / "c_controller"
+    work = tmp_path / "cfmu"
+    (work / "binaries" / "linux64").mkdir(parents=True)
+    headers = Path(fmpy.__file__).parent / "c-code"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{headers}", "-o",
+                    str(work / "binaries" / "linux64" / "CPaperLaw.so"), str(src / "paper_law.c"), "-lm"], check=True)
+    shutil.copy(src / "modelDescription.xml", work)
+    fmu = tmp_path / "CPaperLaw.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        for f in work.rglob("*"):
+            if f.is_file():
+                z.write(f, f.relative_to(work))
+    return fmu
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+def test_a_controller_compiled_from_c_swaps_in_and_matches_the_built_in(tmp_path):
+    fmu = build_c_controller(tmp_path)
+    assert validate_fmu(str(fmu)) == []
+    base = load_scenario(PAPER, SETS + ["controller.theta_max_deg=90", "controller.theta_rate_max_deg=1e9"])
+    built_in = run_scenario(base, write=False)[1]
+    from flapfoil.orchestrator.scenario import check_against_hull
+
+    arm = base.wing.x_position - check_against_hull(base).rotation_centre[0]
+    data = base.model_dump(mode="json")
+    data["controller"]["fmu"] = {"path": str(fmu), "parameters": {"w": 0.3, "arm": arm},
+                                 "variables": {"theta": "theta_cmd", "heave_velocity": "hv", "pitch_velocity": "pv",
+                                               "speed": "U"}}
+    swapped = run_scenario(scenario_from_dict(data), write=False)[1]
+    for v in ("theta", "thrust", "heave", "pitch"):
+        scale = np.abs(built_in[v].values).max()
+        assert np.max(np.abs(swapped[v].values - built_in[v].values)) <= 1e-9 * scale, v
+
+
+STANDALONE = r'''
+"""Hull -> PitchController -> Wing with nothing but numpy and fmpy (no flapfoil)."""
+import sys
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+def unit(path, name):
+    md = read_model_description(path)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName=name)
+    s.instantiate(); s.setupExperiment(startTime=0.0); s.enterInitializationMode(); s.exitInitializationMode()
+    return s, {v.name: v.valueReference for v in md.modelVariables}
+
+hull, hv = unit("Hull.fmu", "hull")
+ctl, cv = unit("PitchController.fmu", "controller")
+wing, wv = unit("Wing.fmu", "wing")
+motion = ["heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration", "pitch_acceleration"]
+h, force, thrust, heave = 0.05, [0.0, 0.0], [], []
+for k in range(1200):
+    t = k * h
+    hull.setReal([hv["external_heave_force"], hv["external_pitch_moment"]], force)
+    hull.doStep(t, h)
+    m = hull.getReal([hv[n] for n in motion])
+    ctl.setReal([cv[n] for n in motion[:4]], m[:4]); ctl.doStep(t, h)
+    theta = ctl.getReal([cv["theta"]])[0]
+    wing.setReal([wv[n] for n in motion] + [wv["theta"]], m + [theta]); wing.doStep(t, h)
+    force = wing.getReal([wv["heave_force"], wv["pitch_moment"]])
+    thrust.append(wing.getReal([wv["thrust"]])[0]); heave.append(m[0])
+assert "flapfoil" not in sys.modules and "scipy" not in sys.modules
+print(np.mean(thrust[400:]), 4 * np.std(heave[400:]))
+'''
+
+
+def test_the_fmus_run_in_a_fresh_environment_with_only_numpy_and_fmpy(tmp_path):
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    py = venv / "bin" / "python"
+    import fmpy
+
+    pins = [f"numpy=={np.__version__}", f"fmpy=={fmpy.__version__}"]
+    subprocess.run([str(py), "-m", "pip", "install", "-q", *pins], check=True, timeout=600)
+    run = tmp_path / "run"
+    run.mkdir()
+    for u in ("hull", "controller", "wing"):
+        shutil.copy(ensure_fmu(u)[0], run)
+    out = subprocess.run([str(py), "-c", STANDALONE], cwd=run, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    mean_thrust, heave_s = (float(v) for v in out.stdout.split())
+    assert mean_thrust > 0 and 1.0 < heave_s < 10.0
+    freeze = subprocess.run([str(py), "-m", "pip", "freeze"], capture_output=True, text=True).stdout.lower()
+    assert "flapfoil" not in freeze and "scipy" not in freeze
