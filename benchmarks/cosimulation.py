@@ -1,0 +1,120 @@
+"""Speed of the co-simulation of the paper's case, where the time goes, and the anchors.
+
+    python benchmarks/cosimulation.py [--duration 10800] [--sweep-cases 16] [--sweep-duration 600]
+
+1. the three-FMU co-simulation (fmpy master, Gauss-Seidel, default step): wall time, x real time,
+   us per macro step, split into time inside FMI calls and the master's own time;
+2. the same physics stepped in-process without FMI (orchestrator/in_process.py): the floor, and the
+   check that it gives the co-simulation's numbers;
+3. the same FMUs and step run by libcosim from the OSP export: ratio;
+4. a sweep of N cases on 1 and on 2 Dask workers: speed-up.
+"""
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from flapfoil.orchestrator import master
+from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def timed_fmi_calls():
+    """Wrap FMUUnit's per-step calls to accumulate the time spent inside them."""
+    spent = {"fmi": 0.0, "calls": 0}
+    for name in ("step", "push", "pull"):
+        original = getattr(master.FMUUnit, name)
+
+        def wrapper(self, *a, _original=original):
+            t0 = time.perf_counter()
+            r = _original(self, *a)
+            spent["fmi"] += time.perf_counter() - t0
+            spent["calls"] += 1
+            return r
+
+        setattr(master.FMUUnit, name, wrapper)
+    return spent
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--duration", type=float, default=10800.0)
+    p.add_argument("--sweep-cases", type=int, default=16)
+    p.add_argument("--sweep-duration", type=float, default=600.0)
+    args = p.parse_args(argv)
+    scenario = load_scenario(ROOT / "scenarios" / "paper_ss5_10p6kn.yaml",
+                             [f"simulation.duration={args.duration}", "simulation.compare_without_wing=false"])
+    db = check_against_hull(scenario)
+    sim = master.CoSimulation(scenario, db)
+    sim.run(duration=10.0)  # build and cache the FMUs outside the measurement
+    n = int(round(args.duration / scenario.simulation.step))
+
+    record = sim.run()
+    wall = record.wall_time
+    print(f"co-simulation, 3 FMUs via fmpy, {args.duration:.0f} s at h = {scenario.simulation.step} s ({n} steps): "
+          f"{wall:.1f} s wall, {args.duration / wall:.0f} x real time, {1e6 * wall / n:.1f} us per step")
+
+    spent = timed_fmi_calls()
+    rec2 = sim.run()
+    fmi = spent["fmi"]
+    print(f"  instrumented run: {rec2.wall_time:.1f} s wall; inside FMI calls {fmi:.1f} s "
+          f"({100 * fmi / rec2.wall_time:.0f} %, {spent['calls'] / n:.0f} calls per step, "
+          f"{1e6 * fmi / spent['calls']:.1f} us per call), master's own time {rec2.wall_time - fmi:.1f} s "
+          f"({100 * (rec2.wall_time - fmi) / rec2.wall_time:.0f} %)")
+
+    from flapfoil.orchestrator.in_process import run_in_process
+
+    t, heave, pitch, thrust, wall_ip = run_in_process(scenario, db)
+    same = (np.array_equal(heave, record.columns["hull.heave"]) and
+            np.array_equal(thrust, record.columns["wing.thrust"]))
+    diff = np.max(np.abs(heave - record.columns["hull.heave"])) / np.abs(heave).max()
+    print(f"in-process, no FMI (the models the FMUs wrap): {wall_ip:.1f} s wall, {args.duration / wall_ip:.0f} x "
+          f"real time, {1e6 * wall_ip / n:.1f} us per step; co-simulation / in-process = {wall / wall_ip:.2f}; "
+          f"same numbers: {'bit for bit' if same else f'max relative heave difference {diff:.1e}'}")
+    print(f"  split of the co-simulation step: model work {1e6 * wall_ip / n:.1f} us, FMI/pythonfmu overhead "
+          f"{1e6 * (fmi - wall_ip) / n:.1f} us, master {1e6 * (rec2.wall_time - fmi) / n:.1f} us "
+          f"(instrumented run)")
+
+    try:
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+        from flapfoil.orchestrator.export import export_osp
+
+        log_output_level(CosimLogLevel.ERROR)
+        folder = export_osp(scenario, tempfile.mkdtemp(prefix="flapfoil_osp_"))
+        execution = CosimExecution.from_osp_config_file(str(folder))
+        t0 = time.perf_counter()
+        execution.simulate_until(int(round(args.duration * 1e9)))
+        wall_lc = time.perf_counter() - t0
+        print(f"libcosim, same FMUs and step (OSP export, fixed-step): {wall_lc:.1f} s wall, "
+              f"{args.duration / wall_lc:.0f} x real time; libcosim / flapfoil = {wall_lc / wall:.2f}")
+    except ImportError:
+        print("libcosim: libcosimpy not installed (pip install 'flapfoil[osp]')")
+
+    if args.sweep_cases:
+        from flapfoil.orchestrator.sweep import run_sweep
+
+        base = ROOT / "scenarios" / "paper_ss5_10p6kn.yaml"
+        work = Path(tempfile.mkdtemp(prefix="flapfoil_sweep_"))
+        seeds = list(range(1, args.sweep_cases + 1))
+        results = {}
+        for workers in (1, 2):
+            sweep = work / f"sweep_{workers}.yaml"
+            sweep.write_text(f"base: {base}\nname: bench\naxes:\n  sea.seed: {seeds}\nset:\n"
+                             f"  simulation.duration: {args.sweep_duration}\n  simulation.compare_without_wing: false\n"
+                             f"  output.plots: false\noutput: {work / f'out_{workers}'}\n")
+            t0 = time.perf_counter()
+            run_sweep(sweep, workers=workers, progress=False)
+            results[workers] = time.perf_counter() - t0
+        print(f"sweep of {args.sweep_cases} cases x {args.sweep_duration:.0f} s: 1 worker {results[1]:.1f} s, "
+              f"2 workers {results[2]:.1f} s, speed-up {results[1] / results[2]:.2f} (on {os.cpu_count()} cores)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,59 @@
+"""The same coupled system stepped in-process, without FMI: the floor the FMI coupling can approach.
+
+It steps the very objects the FMUs wrap (models.hull_time_domain, models.controllers,
+models.wing, one sea from models.waves) in the master's Gauss-Seidel order, so its
+numbers equal the co-simulation's; benchmarks use it to split the co-simulation's
+time into model work, FMI calls and master overhead.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+
+from flapfoil.models.controllers import PaperPitchLaw, StateFeedbackPitch
+from flapfoil.models.hull_time_domain import CumminsModel, TimeDomainHull, load_fits, select_fit
+from flapfoil.models.wing import WingKinematics
+
+from .master import CoSimulation, sea_components
+
+
+def run_in_process(scenario, db, duration=None):
+    """(time, heave, pitch, thrust arrays, wall time [s]) of the Gauss-Seidel system without FMI."""
+    from flapfoil.models.radiation_fit import fit_hull
+
+    sim = CoSimulation(scenario, db)
+    s = scenario.simulation
+    h = s.step
+    n = int(round((duration or s.duration) / h))
+    fit = fit_hull(db, sim.speed).to_dict()
+    fit = select_fit(load_fits(json.loads(json.dumps({"fits": [fit]}))), sim.speed)  # the FMU's JSON round trip
+    waves = sea_components(scenario, sim.length)
+    hull = TimeDomainHull(CumminsModel(fit), waves)
+    cp = sim.controller_parameters()
+    limits = dict(wing_arm=cp["wing_arm"], theta_max=cp["theta_max"], theta_rate_max=cp["theta_rate_max"])
+    law = (PaperPitchLaw(cp["feathering"], **limits) if cp["law"] == 0 else
+           StateFeedbackPitch((cp["k_heave"], cp["k_pitch"], cp["k_heave_rate"], cp["k_pitch_rate"]), **limits))
+    wing = sim.model_wing()
+    probe = waves.probe(wing.x_position, -wing.depth, wing.speed)
+    out = np.zeros((n + 1, 3))
+    force = np.zeros(2)
+    theta_prev, rate_prev = 0.0, 0.0
+    t0 = time.perf_counter()
+    for k in range(n):
+        t = k * h
+        x = hull.step(t, h, force)
+        acc = hull.accelerations()
+        theta = law.step(x[0], x[1], x[2], x[3], sim.speed, h)
+        v_inc = probe.values(t + h)[1]
+        rate = (theta - theta_prev) / h
+        kin = WingKinematics(x[0], x[1], x[2], x[3], theta, rate, v_inc, acc[0], acc[1], (rate - rate_prev) / h)
+        wing.advance_unsteady(kin, h)
+        f = wing.forces(kin)
+        force = np.array([f["heave_force"], f["pitch_moment"]])
+        theta_prev, rate_prev = theta, rate
+        out[k + 1] = (x[0], x[1], f["thrust"])
+    wall = time.perf_counter() - t0
+    return np.arange(n + 1) * h, out[:, 0], out[:, 1], out[:, 2], wall
