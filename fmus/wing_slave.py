@@ -89,7 +89,7 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
             self.fail("exit_initialization_mode", 0.0, err)
 
     def _evaluate(self, t, dt):
-        v_inc = self._probe.values(t)[1]
+        v_inc = self._probe.vertical_velocity(t)
         # the self-pitch rate and acceleration by backward differences of the theta input
         theta_rate = (float(self.theta) - self._theta_prev) / dt if dt > 0 else 0.0
         theta_acc = (theta_rate - self._theta_rate_prev) / dt if dt > 0 else 0.0

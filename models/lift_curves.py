@@ -97,6 +97,8 @@ class LiftCurve:
 
     def coefficients(self, alpha):
         """(C_L, C_D) at angle(s) of attack alpha [rad]."""
+        if isinstance(alpha, float) and self.model == "linear":  # the per-step path: plain floats
+            return self.chi * 2 * math.pi * self.span_factor * alpha, 0.0
         if self.model == "linear":
             cl = self.chi * 2 * math.pi * self.span_factor * np.asarray(alpha, dtype=float)
             return cl, np.zeros_like(cl)
@@ -105,4 +107,6 @@ class LiftCurve:
         return cl, cd + cl**2 / (math.pi * self.aspect_ratio)
 
     def stalled(self, alpha):
+        if isinstance(alpha, float):
+            return abs(alpha) > self.stall_angle
         return np.abs(np.asarray(alpha)) > self.stall_angle

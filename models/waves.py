@@ -232,6 +232,10 @@ class WaveProbe:
         r = self.components.ramp(float(t))
         return float(np.real(e @ self._eta)) * r, float(np.real(e @ self._w)) * r
 
+    def vertical_velocity(self, t):
+        """Vertical orbital velocity at the point [m/s] at time t [s], ramped (the wing's per-step need)."""
+        return float(np.real(np.exp(1j * self.omega_e * t) @ self._w)) * self.components.ramp(float(t))
+
 
 @dataclass(frozen=True)
 class SeaState:

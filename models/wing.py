@@ -192,7 +192,7 @@ class FlappingWing:
         alpha_lift = self.effective_angle(k)
         q = 0.5 * self.rho * (U * U + vrel * vrel) * self.geometry.area
         cl, cd = self.lift_curve.coefficients(alpha_lift)
-        lift, drag = q * float(cl), q * float(cd)
+        lift, drag = q * float(cl), q * float(cd)  # cl, cd are floats on the per-step path
         noncirculatory_moment = 0.0
         if self.unsteady:
             # Theodorsen's non-circulatory (added-mass) lift and moment about the pivot, with the

@@ -47,7 +47,7 @@ def run_in_process(scenario, db, duration=None):
         x = hull.step(t, h, force)
         acc = hull.accelerations()
         theta = law.step(x[0], x[1], x[2], x[3], sim.speed, h)
-        v_inc = probe.values(t + h)[1]
+        v_inc = probe.vertical_velocity(t + h)
         rate = (theta - theta_prev) / h
         kin = WingKinematics(x[0], x[1], x[2], x[3], theta, rate, v_inc, acc[0], acc[1], (rate - rate_prev) / h)
         wing.advance_unsteady(kin, h)

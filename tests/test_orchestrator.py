@@ -183,3 +183,15 @@ def test_scenario_check_reports_bad_keys_with_suggestions(tmp_path, capsys):
     assert main(["scenario", "check", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "unknown key 'sea.hss'" in err and "did you mean 'sea.hs'" in err and "line 4" in err
+
+
+def test_the_in_process_system_without_fmi_gives_the_co_simulations_numbers_bit_for_bit():
+    from flapfoil.orchestrator.in_process import run_in_process
+
+    scenario = short("paper_ss5_10p6kn", 60.0, **{"simulation.compare_without_wing": False})
+    db = check_against_hull(scenario)
+    record = CoSimulation(scenario, db).run()
+    t, heave, pitch, thrust, _ = run_in_process(scenario, db)
+    np.testing.assert_array_equal(heave, record.columns["hull.heave"])
+    np.testing.assert_array_equal(pitch, record.columns["hull.pitch"])
+    np.testing.assert_array_equal(thrust, record.columns["wing.thrust"])

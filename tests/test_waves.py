@@ -122,3 +122,10 @@ def test_wave_probe_is_the_same_sum_as_the_components():
         eta, w = probe.values(t)
         assert eta == pytest.approx(float(c.elevation(t, x=15.0, speed=5.45)), rel=1e-12, abs=1e-14)
         assert w == pytest.approx(float(c.vertical_velocity(t, x=15.0, z=-7.0, speed=5.45)), rel=1e-12, abs=1e-14)
+
+
+def test_wave_probe_velocity_only_equals_the_pair():
+    c = SeaState.from_parameters(hs=2.0, tp=8.0, n_components=40, seed=2).components()
+    probe = c.probe(x=10.0, z=-5.0, speed=4.0)
+    for t in (1.0, 33.3):
+        assert probe.vertical_velocity(t) == probe.values(t)[1]
