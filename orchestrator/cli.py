@@ -307,8 +307,9 @@ def cmd_run(args):
     summary, _, out = run_scenario(scenario, out, progress=not args.quiet, source=args.scenario or args.resume,
                                    checkpoint_every=every, resume=bool(args.resume))
     _print_summary(summary)
-    print(f"results in {out}/: timeseries.nc, summary.json" + (", timeseries.png, spectra.png, thrust_histogram.png"
-                                                              if scenario.output.plots else ""))
+    names = [n for n in ("timeseries.nc", "summary.json", "timeseries.png", "spectra.png", "thrust_histogram.png")
+             if (Path(out) / n).is_file()]
+    print(f"results in {out}/: {', '.join(names)}")
     return 0 if summary["status"] == "ok" else 1
 
 
