@@ -16,6 +16,7 @@ import math
 from pathlib import Path
 from typing import Literal, Optional
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -318,10 +319,20 @@ def check_against_hull(scenario: Scenario, source="scenario"):
         wp = 2 * math.pi / sea.tp
         lo, hi = sea.omega_min_factor * wp, sea.omega_max_factor * wp
         if lo < w_db[0] * 0.999:
-            raise ScenarioError(
-                f"{source}: key 'sea.tp' = {sea.tp} s: the sea's lowest component ({lo:.3f} rad/s) lies below the "
-                f"hull database's frequencies ({w_db[0]:.3f} to {w_db[-1]:.3f} rad/s); expected tp <= "
-                f"{2 * math.pi * sea.omega_min_factor / w_db[0]:.1f} s")
+            # components below the database's grid are allowed while they carry next to no energy: there
+            # the hull follows the waves and the excitation is held at its long-wave value
+            from flapfoil.models.waves import SeaState
+
+            comps = SeaState.from_parameters(sea.spectrum, sea.hs, sea.tp, sea.gamma, sea.components, sea.seed,
+                                             sea.ramp, sea.omega_min_factor, sea.omega_max_factor).components()
+            below = comps.omega < w_db[0]
+            fraction = float(np.sum(comps.amplitude[below] ** 2) / np.sum(comps.amplitude**2))
+            if fraction > 1e-3:
+                raise ScenarioError(
+                    f"{source}: key 'sea.tp' = {sea.tp} s: {100 * fraction:.2f} % of the sea's energy lies below the "
+                    f"hull database's lowest frequency ({w_db[0]:.3f} rad/s, lambda/L = "
+                    f"{2 * math.pi * 9.81 / w_db[0] ** 2 / L:.0f}); expected at most 0.1 % (a shorter tp, or a "
+                    f"database built to longer waves)")
         if wp > w_db[-1]:
             raise ScenarioError(
                 f"{source}: key 'sea.tp' = {sea.tp} s: the spectral peak ({wp:.3f} rad/s) lies above the hull "
