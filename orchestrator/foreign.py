@@ -60,5 +60,6 @@ def controller_unit(spec, roles):
     unit = FMUUnit("controller", path, unzip, [r for r, _ in used], ["theta"], role_names=names)
     unit.roles = [r for r, _ in used]
     unit.foreign = True
+    unit.cleanup_dir = unzip  # extracted for this run only
     unit.fixed_parameters = dict(spec.parameters)
     return unit

@@ -161,6 +161,7 @@ class FMUUnit:
         on the instance, so it is left as it is (and its logger callback kept alive for good).
         """
         if not self.instantiated:
+            self._remove_extraction()
             return
         self.instantiated = False
         if self.worst_status >= 4:
@@ -175,6 +176,16 @@ class FMUUnit:
             self.slave.freeInstance()
         except Exception:
             _ABANDONED.append((self.slave, self._callbacks))
+            return
+        self._remove_extraction()
+
+    def _remove_extraction(self):
+        folder = getattr(self, "cleanup_dir", None)
+        if folder:
+            import shutil
+
+            shutil.rmtree(folder, ignore_errors=True)
+            self.cleanup_dir = None
 
 
 def sea_parameters(scenario: Scenario, length):
@@ -324,6 +335,7 @@ class CoSimulation:
         t_wall = time.perf_counter()
         t = 0.0
         current = "hull"
+        steps_done = 0
         try:
             for u in units.values():
                 current = u.name
@@ -354,7 +366,7 @@ class CoSimulation:
             checkpoint_steps = max(1, int(round(checkpoint_every / h))) if checkpoint is not None else 0
             start = 0
             if resume is not None:
-                start = resume.restore(units, data, names)
+                start = steps_done = resume.restore(units, data, names)
                 hull.inputs[:] = wing.outputs[:2] if with_wing else 0.0
                 hull.push()
             for k in range(start, n):
@@ -394,6 +406,7 @@ class CoSimulation:
                         current = "hull"
                         hull.push()
                 self._record(data, k + 1, hull, ctl, wing)
+                steps_done = k + 1
                 self._check_finite(data, k + 1, names, t + h)
                 if (k + 1) % 20 == 0:
                     bar.update(t + h, time.perf_counter() - t_wall)
@@ -415,7 +428,7 @@ class CoSimulation:
             detail = "\n".join(unit.messages) if unit is not None and getattr(unit, "messages", None) else ""
             record.failed = str(CoSimulationError(current, t, f"{type(err).__name__}: {err}"
                                                   + (f"\n{detail}" if detail else "")))
-            record.steps_done = k if "k" in locals() else 0
+            record.steps_done = steps_done
         finally:
             bar.close()
             for u in units.values():
