@@ -158,7 +158,7 @@ def plot_response_spectra(ds, summary, path, wing_arm=None):
     if "thrust" in ds:
         names.append(("thrust", "thrust [N²s/rad]"))
     fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), constrained_layout=True)
-    nper = min(int(keep.sum()), int(600 * fs))
+    nper = min(int(keep.sum()), int(300 * fs))  # 300 s segments: smooth enough to read, 0.02 rad/s resolution
     for ax, (name, label) in zip(np.atleast_1d(axes), names):
         f, p = welch(ds[name].values[keep], fs=fs, nperseg=nper)
         ax.plot(2 * np.pi * f, p / (2 * np.pi), label="with wing" if "thrust" in ds else name)
