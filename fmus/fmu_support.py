@@ -88,6 +88,34 @@ class SlaveSupport:
                                               int(self.n_components), int(self.seed), self.ramp_duration,
                                               self.omega_min_factor, self.omega_max_factor).components()
 
+    # Fast paths for the per-step calls: every flapfoil variable is a plain attribute of its own name,
+    # so the names for a list of value references are looked up once and cached (pythonfmu's own
+    # get_real/set_real walk the variable objects and call a getter per value).
+    def _real_names(self, vrs, setting):
+        key = (tuple(vrs), setting)
+        names = self._name_cache.get(key) if hasattr(self, "_name_cache") else None
+        if names is None:
+            names = []
+            for vr in vrs:
+                var = self.vars[vr]
+                if not isinstance(var, Real):
+                    raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+                if setting and var.setter is None:
+                    raise TypeError(f"Variable {var.name!r} (valueReference={vr}) cannot be set: it is an "
+                                    f"{var.causality.name}")
+                names.append(var.name)
+            if not hasattr(self, "_name_cache"):
+                self._name_cache = {}
+            self._name_cache[key] = names
+        return names
+
+    def get_real(self, vrs):
+        d = self.__dict__
+        return [float(d[n]) for n in self._real_names(vrs, False)]
+
+    def set_real(self, vrs, values):
+        self.__dict__.update(zip(self._real_names(vrs, True), values))
+
     # FMU state: the registered variables *and* the internal state the models hold
     def _get_fmu_state(self):
         state = {v.name: v.getter() for v in self.vars.values()}

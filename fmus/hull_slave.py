@@ -64,9 +64,8 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
     def _publish(self):
         h = self._hull
         x = h.state
-        self.heave, self.pitch, self.heave_velocity, self.pitch_velocity = (float(v) for v in x[:4])
-        acc = h.accelerations()
-        self.heave_acceleration, self.pitch_acceleration = float(acc[0]), float(acc[1])
+        self.heave, self.pitch, self.heave_velocity, self.pitch_velocity = x[:4].tolist()
+        self.heave_acceleration, self.pitch_acceleration = h.accelerations().tolist()
         self.wave_elevation = h.wave_elevation(h.time)
 
     def do_step(self, current_time, step_size):

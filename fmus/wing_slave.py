@@ -97,10 +97,7 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
                                 theta_rate, v_inc, self.heave_acceleration, self.pitch_acceleration, theta_acc)
         if dt > 0:
             self._wing.advance_unsteady(k, dt)
-        out = self._wing.forces(k)
-        for name, _, _ in OUTPUTS:
-            if name in out:
-                setattr(self, name, float(out[name]))
+        self.__dict__.update(self._wing.forces(k))  # its keys are output names, its values floats
         self.incident_vertical_velocity = v_inc
         self.theta_rate = theta_rate
         self._theta_prev = float(self.theta)
@@ -118,7 +115,7 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
         if self._wing is None:
             return {}
         return {"wagner": self._wing.wagner_state.tolist(), "theta_prev": self._theta_prev,
-                "theta_rate_prev": self._theta_rate_prev, "t": self._time}
+                "theta_rate_prev": self._theta_rate_prev, "t": self._time, "clock": self._probe.clock.snapshot()}
 
     def restore_internal_state(self, internal):
         if internal and self._wing is not None:
@@ -126,3 +123,4 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
             self._theta_prev = float(internal["theta_prev"])
             self._theta_rate_prev = float(internal["theta_rate_prev"])
             self._time = float(internal["t"])
+            self._probe.clock.restore(internal.get("clock"))

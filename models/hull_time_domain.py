@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from .constants import GRAVITY
-from .waves import WaveComponents
+from .waves import PhasorClock, WaveComponents
 
 _PADE13 = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0, 1187353796428800.0,
            129060195264000.0, 10559470521600.0, 670442572800.0, 33522128640.0, 1323241920.0,
@@ -122,14 +122,11 @@ class CumminsModel:
         return out
 
     def accelerations(self, x, u):
-        """Heave and pitch accelerations from the state and the force input."""
-        if not hasattr(self, "_inertia_inv"):
-            self._inertia_inv = np.linalg.inv(self.inertia())
-            self._stiffness = self.stiffness()
-        n = self.memory_a.shape[0]
-        mu = self.memory_c @ x[4:] if n else 0.0
-        rhs = u - self._stiffness @ x[0:2] - self.speed_damping @ x[2:4] - mu
-        return self._inertia_inv @ rhs
+        """Heave and pitch accelerations from the state and the force input: rows 2-3 of A x + B u."""
+        if not hasattr(self, "_acc_rows"):
+            A, B = self.continuous()
+            self._acc_rows, self._acc_input = A[2:4].copy(), B[2:4].copy()
+        return self._acc_rows @ x + self._acc_input @ u
 
     def raos(self, omega):
         """Complex RAOs (heave, pitch) of this time-domain model at wave frequencies omega (e^{+iwt})."""
@@ -175,6 +172,7 @@ class TimeDomainHull:
         self._external = np.zeros(2)
         self._cache_t = None
         self._cache = None
+        self._clock = PhasorClock(self._omega_e)
 
     def _wave_terms(self, t):
         """(excitation force (2,), elevation at the origin) at time t, one phasor evaluation, cached.
@@ -183,7 +181,7 @@ class TimeDomainHull:
         (k - 1) h + h: the same instant up to rounding, so the cache matches within 1e-9 s.
         """
         if self._cache_t is None or abs(t - self._cache_t) > 1e-9:
-            e = np.exp(1j * self._omega_e * t)
+            e = self._clock.at(t)
             r = self.waves.ramp(float(t))
             self._cache = (np.real(e @ self._exc) * r, float(np.real(e @ self._eta)) * r)
             self._cache_t = t
@@ -206,10 +204,10 @@ class TimeDomainHull:
             self._dt = dt
         f0 = self.excitation_force(t)
         f1 = self.excitation_force(t + dt)
-        u0 = f0 + np.asarray(external_force, dtype=float)
-        self.state = self._phi @ self.state + self._g0 @ u0 + self._g1 @ (f1 - f0)
+        external = np.array(external_force, dtype=float)
+        self.state = self._phi @ self.state + self._g0 @ (f0 + external) + self._g1 @ (f1 - f0)
         self.time = t + dt
-        self._external = np.asarray(external_force, dtype=float)
+        self._external = external
         return self.state
 
     def accelerations(self):
@@ -221,7 +219,8 @@ class TimeDomainHull:
         The cached wave terms are included: they set the next step's start values bit for bit.
         """
         cache = None if self._cache_t is None else [self._cache_t, list(map(float, self._cache[0])), self._cache[1]]
-        return {"x": self.state.tolist(), "t": self.time, "f": list(map(float, self._external)), "cache": cache}
+        return {"x": self.state.tolist(), "t": self.time, "f": list(map(float, self._external)), "cache": cache,
+                "clock": self._clock.snapshot()}
 
     def restore(self, snap):
         self.state = np.array(snap["x"], dtype=float)
@@ -232,3 +231,4 @@ class TimeDomainHull:
             self._cache_t, self._cache = None, None
         else:
             self._cache_t, self._cache = float(cache[0]), (np.array(cache[1], dtype=float), float(cache[2]))
+        self._clock.restore(snap.get("clock"))

@@ -210,6 +210,56 @@ class WaveComponents:
         return math.inf
 
 
+class PhasorClock:
+    """exp(i w_e t) for a set of frequencies, advanced by rotation when t moves in equal steps.
+
+    A macro step evaluates the phasors at t, t + h, t + 2h, ...: multiplying by the
+    precomputed exp(i w_e h) is exact to rounding (relative phase error ~1e-16 per step,
+    ~2e-11 after three hours at h = 0.05 s) and several times cheaper than exp().  Any other
+    time is evaluated exactly.  ``snapshot``/``restore`` make the sequence reproducible
+    through FMU state save and restore.
+    """
+
+    def __init__(self, omega_e):
+        self.omega_e = np.asarray(omega_e, dtype=float)
+        self._t = None
+        self._e = None
+        self._h = None
+        self._rot = None
+
+    def at(self, t):
+        t = float(t)
+        if self._t is not None:
+            if t == self._t:
+                return self._e
+            h = t - self._t
+            if self._h is not None and abs(h - self._h) <= 1e-9 * max(1.0, abs(self._h)):
+                self._e = self._e * self._rot
+                self._t = t
+                return self._e
+            if h > 0:
+                self._h, self._rot = h, np.exp(1j * self.omega_e * h)
+        self._e = np.exp(1j * self.omega_e * t)
+        self._t = t
+        return self._e
+
+    def snapshot(self):
+        if self._t is None:
+            return None
+        return {"t": self._t, "e_re": self._e.real.tolist(), "e_im": self._e.imag.tolist(),
+                "h": self._h, "rot_re": None if self._rot is None else self._rot.real.tolist(),
+                "rot_im": None if self._rot is None else self._rot.imag.tolist()}
+
+    def restore(self, snap):
+        if snap is None:
+            self._t = self._e = self._h = self._rot = None
+            return
+        self._t = float(snap["t"])
+        self._e = np.array(snap["e_re"]) + 1j * np.array(snap["e_im"])
+        self._h = snap["h"]
+        self._rot = None if snap["rot_re"] is None else np.array(snap["rot_re"]) + 1j * np.array(snap["rot_im"])
+
+
 class WaveProbe:
     """Elevation and vertical orbital velocity at one ship-fixed point, phasors computed once.
 
@@ -222,6 +272,7 @@ class WaveProbe:
             raise ValueError(f"z = {z!r}: the probe must be at or below the calm waterline")
         self.components = components
         self.omega_e = components.encounter_frequency(speed)
+        self.clock = PhasorClock(self.omega_e)
         c = components.complex_amplitudes(x)
         self._eta = c
         self._w = c * (1j * components.omega * np.exp(components.wavenumber * z))
@@ -233,8 +284,11 @@ class WaveProbe:
         return float(np.real(e @ self._eta)) * r, float(np.real(e @ self._w)) * r
 
     def vertical_velocity(self, t):
-        """Vertical orbital velocity at the point [m/s] at time t [s], ramped (the wing's per-step need)."""
-        return float(np.real(np.exp(1j * self.omega_e * t) @ self._w)) * self.components.ramp(float(t))
+        """Vertical orbital velocity at the point [m/s] at time t [s], ramped (the wing's per-step need).
+
+        Phasors from the probe's :class:`PhasorClock` (rotated between equal steps).
+        """
+        return float(np.real(self.clock.at(t) @ self._w)) * self.components.ramp(float(t))
 
 
 @dataclass(frozen=True)

@@ -88,7 +88,7 @@ class WingGeometry:
         return self.span * (cr**2 + cr * ct + ct**2) / 3.0
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class WingKinematics:
     """What the wing sees at one instant (SI; ship axes)."""
 
@@ -189,7 +189,7 @@ class FlappingWing:
         vrel = k.incident_vertical_velocity - zdot
         phi = math.atan2(vrel, U)
         alpha = k.theta - k.pitch + phi
-        alpha_lift = self.effective_angle(k)
+        alpha_lift = self.effective_angle(k) if self.unsteady else alpha
         q = 0.5 * self.rho * (U * U + vrel * vrel) * self.geometry.area
         cl, cd = self.lift_curve.coefficients(alpha_lift)
         lift, drag = q * float(cl), q * float(cd)  # cl, cd are floats on the per-step path

@@ -38,6 +38,8 @@ def run_in_process(scenario, db, duration=None):
            StateFeedbackPitch((cp["k_heave"], cp["k_pitch"], cp["k_heave_rate"], cp["k_pitch_rate"]), **limits))
     wing = sim.model_wing()
     probe = waves.probe(wing.x_position, -wing.depth, wing.speed)
+    probe.vertical_velocity(0.0)  # as the Wing FMU does when it leaves initialisation (same phasor sequence)
+    hull.accelerations()  # as the Hull FMU does when it publishes its initial outputs
     out = np.zeros((n + 1, 3))
     force = np.zeros(2)
     theta_prev, rate_prev = 0.0, 0.0

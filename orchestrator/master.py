@@ -82,11 +82,19 @@ class FMUUnit:
                                modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self._in_vr = self._vr_array(self.input_names)
         self._out_vr = self._vr_array(self.output_names)
+        self._n_in, self._n_out = len(self.input_names), len(self.output_names)
         self._in_val = (ctypes.c_double * len(self.input_names))()
         self._out_val = (ctypes.c_double * len(self.output_names))()
         self.outputs = np.ctypeslib.as_array(self._out_val) if self.output_names else np.zeros(0)
         self.inputs = np.ctypeslib.as_array(self._in_val) if self.input_names else np.zeros(0)
         self.instantiated = False
+
+    def bind_outputs(self, bus, offset):
+        """Make this unit's output buffer a slice of the master's bus (one ctypes array for all units),
+        so fmi2GetReal writes straight into it: no copies between units and the record."""
+        n = self._n_out
+        self._out_val = (ctypes.c_double * n).from_buffer(bus, offset * ctypes.sizeof(ctypes.c_double))
+        self.outputs = np.ctypeslib.as_array(self._out_val) if n else np.zeros(0)
 
     def _vr_array(self, names):
         arr = (ctypes.c_uint * len(names))()
@@ -142,17 +150,24 @@ class FMUUnit:
             self.worst_status = max(self.worst_status, status)
             raise FMIStatusError(self.name, call, status)
 
+    # the per-step calls: status checked inline (> fmi2Warning is a failure)
     def push(self):
-        if self.input_names:
-            self._check(self._set_real(self._c, self._in_vr, len(self.input_names), self._in_val), "fmi2SetReal")
+        if self._n_in:
+            status = self._set_real(self._c, self._in_vr, self._n_in, self._in_val)
+            if status > 1:
+                self._check(status, "fmi2SetReal")
 
     def pull(self):
-        if self.output_names:
-            self._check(self._get_real(self._c, self._out_vr, len(self.output_names), self._out_val), "fmi2GetReal")
+        if self._n_out:
+            status = self._get_real(self._c, self._out_vr, self._n_out, self._out_val)
+            if status > 1:
+                self._check(status, "fmi2GetReal")
         return self.outputs
 
     def step(self, t, h):
-        self._check(self._do_step(self._c, t, h, 1), "fmi2DoStep")
+        status = self._do_step(self._c, t, h, 1)
+        if status > 1:
+            self._check(status, "fmi2DoStep")
 
     def close(self):
         """Terminate and free, as far as the FMI state machine allows after an error.
@@ -328,6 +343,23 @@ class CoSimulation:
         names = ["hull." + v for v in HULL_OUT]
         if with_wing:
             names += ["controller.theta"] + ["wing." + v for v in WING_OUT]
+        # the bus: every unit's outputs side by side (the record's columns), then the constant speed;
+        # each unit's inputs are gathered from it by index, in one numpy call
+        nrec = len(names)
+        bus_c = (ctypes.c_double * (nrec + 1))()
+        bus = np.ctypeslib.as_array(bus_c)
+        bus[nrec] = self.speed
+        hull.bind_outputs(bus_c, 0)
+        if with_wing:
+            nh = len(HULL_OUT)
+            ctl.bind_outputs(bus_c, nh)
+            wing.bind_outputs(bus_c, nh + 1)
+            source = {"heave": 0, "pitch": 1, "heave_velocity": 2, "pitch_velocity": 3, "speed": nrec,
+                      "wing_vertical_velocity": nh + 1 + WING_OUT.index("wing_vertical_velocity")}
+            ctl_idx = np.array([source[r] for r in ctl.roles], dtype=np.intp)
+            wing_idx = np.array([HULL_OUT.index(v) for v in WING_IN[:6]] + [nh], dtype=np.intp)
+            hull_idx = np.array([nh + 1 + WING_OUT.index("heave_force"), nh + 1 + WING_OUT.index("pitch_moment")],
+                                dtype=np.intp)
         data = np.empty((n + 1, len(names)))
         record = RunRecord(time=np.arange(n + 1) * h)
         jacobi = s.algorithm == "jacobi"
@@ -350,24 +382,25 @@ class CoSimulation:
                     ctl.set_parameters(ctl.fixed_parameters)
                 else:
                     ctl.set_parameters(self.controller_parameters())
-                self._controller_inputs(ctl, hull, wing_vertical_velocity=0.0)
+                np.take(bus, ctl_idx, out=ctl.inputs)
                 ctl.push()
                 ctl.exit_initialization()
                 ctl.pull()
                 current = "wing"
                 wing.set_parameters(self.wing_parameters())
-                self._wing_inputs(wing, hull, ctl)
+                np.take(bus, wing_idx, out=wing.inputs)
                 wing.push()
                 wing.exit_initialization()
                 wing.pull()
-                hull.inputs[:] = wing.outputs[:2]
+                np.take(bus, hull_idx, out=hull.inputs)
             hull.push()
-            self._record(data, 0, hull, ctl, wing)
+            data[0] = bus[:nrec]
             checkpoint_steps = max(1, int(round(checkpoint_every / h))) if checkpoint is not None else 0
             start = 0
             if resume is not None:
                 start = steps_done = resume.restore(units, data, names)
-                hull.inputs[:] = wing.outputs[:2] if with_wing else 0.0
+                if with_wing:
+                    np.take(bus, hull_idx, out=hull.inputs)
                 hull.push()
             for k in range(start, n):
                 t = k * h
@@ -381,11 +414,11 @@ class CoSimulation:
                     hull.pull()
                     ctl.pull()
                     wing.pull()
-                    self._controller_inputs(ctl, hull, wing.outputs[9])
-                    self._wing_inputs(wing, hull, ctl)
+                    np.take(bus, ctl_idx, out=ctl.inputs)
+                    np.take(bus, wing_idx, out=wing.inputs)
                     ctl.push()
                     wing.push()
-                    hull.inputs[:] = wing.outputs[:2]
+                    np.take(bus, hull_idx, out=hull.inputs)
                     hull.push()
                 else:
                     current = "hull"
@@ -393,19 +426,19 @@ class CoSimulation:
                     hull.pull()
                     if with_wing:
                         current = "controller"
-                        self._controller_inputs(ctl, hull, wing.outputs[9])
+                        np.take(bus, ctl_idx, out=ctl.inputs)
                         ctl.push()
                         ctl.step(t, h)
                         ctl.pull()
                         current = "wing"
-                        self._wing_inputs(wing, hull, ctl)
+                        np.take(bus, wing_idx, out=wing.inputs)
                         wing.push()
                         wing.step(t, h)
                         wing.pull()
-                        hull.inputs[:] = wing.outputs[:2]
+                        np.take(bus, hull_idx, out=hull.inputs)
                         current = "hull"
                         hull.push()
-                self._record(data, k + 1, hull, ctl, wing)
+                data[k + 1] = bus[:nrec]
                 steps_done = k + 1
                 self._check_finite(data, k + 1, names, t + h)
                 if (k + 1) % 20 == 0:
@@ -439,31 +472,11 @@ class CoSimulation:
         record.columns = {name: data[:m, j].copy() for j, name in enumerate(names)}
         return record
 
-    def _controller_inputs(self, ctl, hull, wing_vertical_velocity):
-        o = hull.outputs
-        values = {"heave": o[0], "pitch": o[1], "heave_velocity": o[2], "pitch_velocity": o[3], "speed": self.speed,
-                  "wing_vertical_velocity": wing_vertical_velocity}
-        for i, role in enumerate(ctl.roles):
-            ctl.inputs[i] = values[role]
-
-    @staticmethod
-    def _wing_inputs(wing, hull, ctl):
-        wing.inputs[:6] = hull.outputs[:6]
-        wing.inputs[6] = ctl.outputs[0]
-
-    @staticmethod
-    def _record(data, k, hull, ctl, wing):
-        row = data[k]
-        nh = hull.outputs.size
-        row[:nh] = hull.outputs
-        if ctl is not None:
-            row[nh] = ctl.outputs[0]
-            row[nh + 1:] = wing.outputs
-
     @staticmethod
     def _check_finite(data, k, names, t):
         row = data[k]
-        if not np.all(np.isfinite(row)):
+        total = row.sum()  # NaN or inf anywhere makes the sum non-finite (a cheap test each step)
+        if not math.isfinite(total) and not np.all(np.isfinite(row)):
             bad = names[int(np.flatnonzero(~np.isfinite(row))[0])]
             unit, var = bad.split(".", 1)
             raise CoSimulationError(unit, t, f"output {var!r} is not finite ({row[names.index(bad)]})")
