@@ -110,8 +110,8 @@ class SlaveSupport:
         return names
 
     def get_real(self, vrs):
-        d = self.__dict__
-        return [float(d[n]) for n in self._real_names(vrs, False)]
+        d = self.__dict__  # Real attributes hold floats (or ints the C side converts alike)
+        return [d[n] for n in self._real_names(vrs, False)]
 
     def set_real(self, vrs, values):
         self.__dict__.update(zip(self._real_names(vrs, True), values))
