@@ -178,7 +178,12 @@ def plot_thrust_histogram(ds, summary, path, wing_arm=None):
     t = ds.time.values
     keep = t >= summary.get("statistics_from_s", 0.0)
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
-    ax.hist(ds.thrust.values[keep] / 1e3, bins=80, density=True, color="C3", alpha=0.8)
+    import numpy as np
+
+    values = ds.thrust.values[keep]
+    values = values[np.isfinite(values)]  # a failed run may end in a non-finite value
+    if values.size:
+        ax.hist(values / 1e3, bins=80, density=True, color="C3", alpha=0.8)
     ax.axvline(summary.get("mean_thrust_N", 0.0) / 1e3, color="k", ls="--", label="mean")
     ax.set_xlabel("thrust [kN]")
     ax.set_ylabel("probability density [1/kN]")
