@@ -8,7 +8,6 @@ hash, so FMUs built from different code never share modules in one process.
 import json
 import os
 
-import numpy as np
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
 from _flapfoil_embedded import fmu_support, hull_time_domain, waves

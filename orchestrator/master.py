@@ -30,7 +30,6 @@ import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
 
-from flapfoil.models.constants import KNOT
 
 from .scenario import Scenario, ScenarioError
 

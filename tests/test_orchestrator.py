@@ -1,7 +1,6 @@
 """The co-simulation master against the frequency-domain models, and the scenario machinery."""
 
 import json
-import math
 import textwrap
 
 import numpy as np
@@ -75,7 +74,6 @@ def test_jacobi_runs_and_stays_close_to_gauss_seidel():
 
 
 FOREIGN = '''
-import math
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
 
