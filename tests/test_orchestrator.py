@@ -74,6 +74,7 @@ def test_jacobi_runs_and_stays_close_to_gauss_seidel():
 
 
 FOREIGN = '''
+import math
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
 
