@@ -305,6 +305,11 @@ def check_against_hull(scenario: Scenario, source="scenario"):
         db = load_database(db_path)
     except (FileNotFoundError, ValueError) as err:
         raise ScenarioError(f"{source}: key 'ship.hull' = {hull!r}: {err}") from None
+    if Path(hull).suffix:
+        # a readable database, but the Hull FMU embeds only the hulls whose databases live in models/data
+        raise ScenarioError(f"{source}: key 'ship.hull' = {hull!r}: the Hull FMU cannot embed a database from a "
+                            f"file yet; expected a hull with a database in models/data "
+                            f"({', '.join(h for h in BUILTIN_HULLS if default_database_path(h).is_file())})")
     U = scenario.ship.speed
     speeds = db.speeds
     if min(abs(speeds - U)) > 1e-3:
