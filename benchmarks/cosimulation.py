@@ -1,6 +1,6 @@
 """Speed of the co-simulation of the paper's case, where the time goes, and the anchors.
 
-    python benchmarks/cosimulation.py [--duration 10800] [--sweep-cases 16] [--sweep-duration 600]
+    python benchmarks/cosimulation.py [--duration 10800] [--repeats 3] [--sweep-cases 16] [--sweep-duration 600]
 
 1. the three-FMU co-simulation (fmpy master, Gauss-Seidel, default step): wall time, x real time,
    us per macro step, split into time inside FMI calls and the master's own time;
@@ -46,6 +46,7 @@ def main(argv=None):
     p.add_argument("--duration", type=float, default=10800.0)
     p.add_argument("--sweep-cases", type=int, default=16)
     p.add_argument("--sweep-duration", type=float, default=600.0)
+    p.add_argument("--repeats", type=int, default=3, help="timed repeats of the co-simulation")
     args = p.parse_args(argv)
     scenario = load_scenario(ROOT / "scenarios" / "paper_ss5_10p6kn.yaml",
                              [f"simulation.duration={args.duration}", "simulation.compare_without_wing=false"])
@@ -54,10 +55,14 @@ def main(argv=None):
     sim.run(duration=10.0)  # build and cache the FMUs outside the measurement
     n = int(round(args.duration / scenario.simulation.step))
 
-    record = sim.run()
-    wall = record.wall_time
+    walls = []
+    for _ in range(args.repeats):  # this machine's run-to-run spread is several per cent: show it
+        record = sim.run()
+        walls.append(record.wall_time)
+    wall = float(np.median(walls))
     print(f"co-simulation, 3 FMUs via fmpy, {args.duration:.0f} s at h = {scenario.simulation.step} s ({n} steps): "
-          f"{wall:.1f} s wall, {args.duration / wall:.0f} x real time, {1e6 * wall / n:.1f} us per step")
+          f"{wall:.1f} s wall, {args.duration / wall:.0f} x real time, {1e6 * wall / n:.1f} us per step "
+          f"(median of {len(walls)}; runs: {', '.join(f'{args.duration / w:.0f} x' for w in walls)})")
 
     spent = timed_fmi_calls()
     rec2 = sim.run()
@@ -104,6 +109,12 @@ def main(argv=None):
         work = Path(tempfile.mkdtemp(prefix="flapfoil_sweep_"))
         seeds = list(range(1, args.sweep_cases + 1))
         results = {}
+        # warm-up, not timed: the first Dask cluster and the first case in a fresh worker pay for imports
+        # and file caches, which would flatter the speed-up
+        warm = work / "warm.yaml"
+        warm.write_text(f"base: {base}\nname: warm\naxes:\n  sea.seed: [1, 2]\nset:\n  simulation.duration: 60\n"
+                        f"  simulation.compare_without_wing: false\n  output.plots: false\noutput: {work / 'warm'}\n")
+        run_sweep(warm, workers=2, progress=False)
         for workers in (1, 2):
             sweep = work / f"sweep_{workers}.yaml"
             sweep.write_text(f"base: {base}\nname: bench\naxes:\n  sea.seed: {seeds}\nset:\n"

@@ -9,6 +9,7 @@ attribute of its own).
 from __future__ import annotations
 
 import json
+import operator
 import traceback
 
 from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real, String
@@ -29,12 +30,22 @@ _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input
 SEA_KINDS = {0: "calm", 1: "jonswap", 2: "pierson-moskowitz", 3: "regular"}
 
 
+def _list_reader(names):
+    """A function returning [d[name] for name in names] (one C-level itemgetter call)."""
+    if len(names) == 1:
+        name = names[0]
+        return lambda d: [d[name]]
+    getter = operator.itemgetter(*names)
+    return lambda d: list(getter(d))
+
+
 class SlaveSupport:
     """Mixin for pythonfmu slaves: ``declare`` a variable bound to an attribute of the same name."""
 
     def _init_support(self):
         self.units = {}
         self.internal_state_names = []
+        self._name_cache = {}
 
     def declare(self, name, causality, description, unit="1", start=0.0, kind="real", tunable=False):
         setattr(self, name, start)
@@ -93,7 +104,7 @@ class SlaveSupport:
     # get_real/set_real walk the variable objects and call a getter per value).
     def _real_names(self, vrs, setting):
         key = (tuple(vrs), setting)
-        names = self._name_cache.get(key) if hasattr(self, "_name_cache") else None
+        names = self._name_cache.get(key)
         if names is None:
             names = []
             for vr in vrs:
@@ -104,17 +115,16 @@ class SlaveSupport:
                     raise TypeError(f"Variable {var.name!r} (valueReference={vr}) cannot be set: it is an "
                                     f"{var.causality.name}")
                 names.append(var.name)
-            if not hasattr(self, "_name_cache"):
-                self._name_cache = {}
-            self._name_cache[key] = names
+            # get_real's reader: the C side wants a list back
+            names = self._name_cache[key] = (names, _list_reader(names))
         return names
 
     def get_real(self, vrs):
-        d = self.__dict__  # Real attributes hold floats (or ints the C side converts alike)
-        return [d[n] for n in self._real_names(vrs, False)]
+        # Real attributes hold floats (or ints the C side converts alike)
+        return self._real_names(vrs, False)[1](self.__dict__)
 
     def set_real(self, vrs, values):
-        self.__dict__.update(zip(self._real_names(vrs, True), values))
+        self.__dict__.update(zip(self._real_names(vrs, True)[0], values))
 
     # FMU state: the registered variables *and* the internal state the models hold
     def _get_fmu_state(self):

@@ -62,10 +62,9 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
 
     def _publish(self):
         h = self._hull
-        x = h.state
-        self.heave, self.pitch, self.heave_velocity, self.pitch_velocity = x[:4].tolist()
-        self.heave_acceleration, self.pitch_acceleration = h.accelerations().tolist()
-        self.wave_elevation = h.wave_elevation(h.time)
+        (self.heave, self.pitch, self.heave_velocity, self.pitch_velocity, self.heave_acceleration,
+         self.pitch_acceleration) = h.motions()
+        self.wave_elevation = h.wave_elevation_now
 
     def do_step(self, current_time, step_size):
         try:

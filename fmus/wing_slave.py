@@ -89,7 +89,7 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
             self.fail("exit_initialization_mode", 0.0, err)
 
     def _evaluate(self, t, dt):
-        v_inc = self._probe.vertical_velocity(t)
+        v_inc = self._probe.vertical_velocity(t, dt)
         # the self-pitch rate and acceleration by backward differences of the theta input
         theta_rate = (float(self.theta) - self._theta_prev) / dt if dt > 0 else 0.0
         theta_acc = (theta_rate - self._theta_rate_prev) / dt if dt > 0 else 0.0
@@ -115,7 +115,7 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
         if self._wing is None:
             return {}
         return {"wagner": self._wing.wagner_state.tolist(), "theta_prev": self._theta_prev,
-                "theta_rate_prev": self._theta_rate_prev, "t": self._time, "clock": self._probe.clock.snapshot()}
+                "theta_rate_prev": self._theta_rate_prev, "t": self._time, "waves": self._probe.snapshot()}
 
     def restore_internal_state(self, internal):
         if internal and self._wing is not None:
@@ -123,4 +123,4 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
             self._theta_prev = float(internal["theta_prev"])
             self._theta_rate_prev = float(internal["theta_rate_prev"])
             self._time = float(internal["t"])
-            self._probe.clock.restore(internal.get("clock"))
+            self._probe.restore(internal.get("waves"))

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from .constants import GRAVITY
-from .waves import PhasorClock, WaveComponents
+from .waves import WaveComponents, WaveSumsOnSteps
 
 _PADE13 = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0, 1187353796428800.0,
            129060195264000.0, 10559470521600.0, 670442572800.0, 33522128640.0, 1323241920.0,
@@ -156,79 +156,127 @@ def select_fit(fits: dict, speed: float):
 
 
 class TimeDomainHull:
-    """Steps the Cummins model in a given sea with external forces held over each step."""
+    """Steps the Cummins model in a given sea with external forces held over each step.
+
+    Each step is one matrix-vector product on the work vector
+    v = [heave, pitch, heave rate, pitch rate, (u or acceleration) x 2, memory states]:
+    before the step its slots 4-5 hold the external force u_k, after it the heave and pitch
+    accelerations at t + h, so v[:6] are the six motion outputs side by side.  The product
+    carries x_{k+1} = Phi x_k + G0 u_k + w_k and a_{k+1} = A_a x_{k+1} + B_a (F_{k+1} + u_k);
+    the wave part w_k = (G0 - G1) F_k + G1 F_{k+1} (first-order hold of the excitation) is known
+    in advance and computed a block of steps at a time (:class:`~.waves.WaveSumsOnSteps`).
+    """
+
+    _OUT = 6  # heave, pitch, their rates, their accelerations: v[:6]
 
     def __init__(self, model: CumminsModel, waves: WaveComponents):
         self.model = model
         self.waves = waves
         self.speed = model.speed
-        self._omega_e = waves.encounter_frequency(model.speed)
-        # excitation phasors relative to the elevation at the origin: F(t) = Re sum c_i F_i e^{i w_e t} * ramp
-        self._exc = waves.complex_amplitudes(0.0)[:, None] * model.excitation_coefficients(waves.omega)
-        self._eta = waves.complex_amplitudes(0.0)
-        self.state = np.zeros(model.n_states)
+        n = model.n_states
+        # excitation heave force, pitch moment and the elevation at the origin: Re sum c_i (...) e^{i w_e t}, ramped
+        eta = waves.complex_amplitudes(0.0)
+        coefficients = np.column_stack([eta[:, None] * model.excitation_coefficients(waves.omega), eta])
+        self._sums = WaveSumsOnSteps(waves.encounter_frequency(model.speed), coefficients, waves.ramp)
+        self._x_slots = np.r_[0:4, 6:n + 2]  # where the state x sits in v
+        A, B = model.continuous()
+        self._acc_rows, self._acc_input = A[2:4].copy(), B[2:4].copy()
+        self._v = np.zeros(n + 2)
+        self._v_next = np.zeros(n + 2)
         self.time = 0.0
+        self.wave_elevation_now = 0.0  # at self.time [m]
         self._dt = None
-        self._external = np.zeros(2)
-        self._cache_t = None
-        self._cache = None
-        self._clock = PhasorClock(self._omega_e)
+        self._block = None
 
-    def _wave_terms(self, t):
-        """(excitation force (2,), elevation at the origin) at time t, one phasor evaluation, cached.
-
-        The master passes k h for the start of step k, while the previous step ended at
-        (k - 1) h + h: the same instant up to rounding, so the cache matches within 1e-9 s.
-        """
-        if self._cache_t is None or abs(t - self._cache_t) > 1e-9:
-            e = self._clock.at(t)
-            r = self.waves.ramp(float(t))
-            self._cache = (np.real(e @ self._exc) * r, float(np.real(e @ self._eta)) * r)
-            self._cache_t = t
-        return self._cache
+    @property
+    def state(self):
+        """x = [heave, pitch, heave rate, pitch rate, memory states] at ``time`` (a copy)."""
+        return self._v[self._x_slots]
 
     def excitation_force(self, t):
-        return self._wave_terms(t)[0]
+        """Wave excitation (heave force [N], pitch moment [N m]) at time t [s], ramped."""
+        return self._sums.at(t)[:2]
 
     def wave_elevation(self, t):
-        return self._wave_terms(t)[1]
+        """Incident elevation at the origin [m] at time t [s], ramped."""
+        return float(self._sums.at(t)[2])
 
-    def set_initial(self, heave=0.0, pitch=0.0, heave_rate=0.0, pitch_rate=0.0):
-        self.state[:] = 0.0
-        self.state[:4] = (heave, pitch, heave_rate, pitch_rate)
+    def set_initial(self, heave=0.0, pitch=0.0, heave_rate=0.0, pitch_rate=0.0, external_force=(0.0, 0.0)):
+        x = np.zeros(self.model.n_states)
+        x[:4] = (heave, pitch, heave_rate, pitch_rate)
+        self._v[self._x_slots] = x
+        f = self.excitation_force(self.time) + np.asarray(external_force, dtype=float)
+        self._v[4:6] = self._acc_rows @ x + self._acc_input @ f
+        self.wave_elevation_now = self.wave_elevation(self.time)
+
+    def _discretise(self, dt):
+        """The step matrix S (v_{k+1} = S v_k + wave part) and the wave-part map, for step dt."""
+        phi, g0, g1 = self.model.discretise(dt)
+        xs, us = self._x_slots, np.array([4, 5])
+        ra, rb = self._acc_rows, self._acc_input
+        s = np.zeros((xs.size + 2, xs.size + 2))
+        s[np.ix_(xs, xs)] = phi
+        s[np.ix_(xs, us)] = g0
+        s[np.ix_(us, xs)] = ra @ phi
+        s[np.ix_(us, us)] = ra @ g0 + rb
+        self._step_matrix = s
+        self._g0_minus_g1, self._g1 = g0 - g1, g1
+        self._dt = dt
+        self._block = None
+
+    def _wave_parts(self, sums):
+        """(wave part rows, elevation at each step's end) from the sums at consecutive step times (rows)."""
+        f, eta = sums[:, :2], sums[:, 2]
+        wx = f[:-1] @ self._g0_minus_g1.T + f[1:] @ self._g1.T
+        w = np.zeros((wx.shape[0], self._v.size))
+        w[:, self._x_slots] = wx
+        w[:, 4:6] = wx @ self._acc_rows.T + f[1:] @ self._acc_input.T
+        return w, eta[1:].tolist()
 
     def step(self, t, dt, external_force):
-        """Advance from t to t + dt with the external (heave force, pitch moment) held."""
-        if self._dt is None or abs(dt - self._dt) > 1e-12 * max(dt, 1.0):
-            self._phi, self._g0, self._g1 = self.model.discretise(dt)
-            self._dt = dt
-        f0 = self.excitation_force(t)
-        f1 = self.excitation_force(t + dt)
-        external = np.array(external_force, dtype=float)
-        self.state = self._phi @ self.state + self._g0 @ (f0 + external) + self._g1 @ (f1 - f0)
+        """Advance from t to t + dt with the external (heave force [N], pitch moment [N m]) held."""
+        sums = self._sums
+        h = sums.grid_step(dt)
+        if h != self._dt:
+            self._discretise(h)
+        found = sums.on_grid(t, dt)
+        if found is None:
+            w, eta = self._wave_parts(np.vstack([sums.at(t), sums.at(t + dt)]))
+            w, eta = w[0], eta[0]
+        else:
+            block, m = found
+            if block is not self._block:
+                self._block_w, self._block_eta = self._wave_parts(block)
+                self._block = block
+            w, eta = self._block_w[m], self._block_eta[m]
+        v, out = self._v, self._v_next
+        v[4] = external_force[0]
+        v[5] = external_force[1]
+        np.dot(self._step_matrix, v, out=out)
+        out += w
+        self._v, self._v_next = out, v
         self.time = t + dt
-        self._external = external
-        return self.state
+        self.wave_elevation_now = eta
+
+    def motions(self):
+        """[heave, pitch, heave rate, pitch rate, heave acceleration, pitch acceleration] at ``time`` (floats)."""
+        return self._v[:6].tolist()
 
     def accelerations(self):
-        return self.model.accelerations(self.state, self.excitation_force(self.time) + self._external)
+        """Heave and pitch accelerations at ``time`` [m/s2, rad/s2]."""
+        return self._v[4:6].copy()
 
     def snapshot(self):
         """Everything that determines the next steps, as JSON-ready data (floats round-trip exactly).
 
-        The cached wave terms are included: they set the next step's start values bit for bit.
+        The wave sums on the step grid depend only on the step index and the grid's step.
         """
-        cache = None if self._cache_t is None else [self._cache_t, list(map(float, self._cache[0])), self._cache[1]]
-        return {"x": self.state.tolist(), "t": self.time, "f": list(map(float, self._external)), "cache": cache,
-                "clock": self._clock.snapshot()}
+        return {"v": self._v.tolist(), "t": self.time, "eta": self.wave_elevation_now, "waves": self._sums.snapshot()}
 
     def restore(self, snap):
-        self.state = np.array(snap["x"], dtype=float)
+        self._v = np.array(snap["v"], dtype=float)
+        self._v_next = np.zeros_like(self._v)
         self.time = float(snap["t"])
-        self._external = np.array(snap["f"], dtype=float)
-        cache = snap.get("cache")
-        if cache is None:
-            self._cache_t, self._cache = None, None
-        else:
-            self._cache_t, self._cache = float(cache[0]), (np.array(cache[1], dtype=float), float(cache[2]))
-        self._clock.restore(snap.get("clock"))
+        self.wave_elevation_now = float(snap["eta"])
+        self._sums.restore(snap.get("waves"))
+        self._block = None

@@ -210,54 +210,81 @@ class WaveComponents:
         return math.inf
 
 
-class PhasorClock:
-    """exp(i w_e t) for a set of frequencies, advanced by rotation when t moves in equal steps.
+class WaveSumsOnSteps:
+    """Ramped wave sums s_j(t) = r(t) Re sum_i c_ij exp(i w_e,i t) for the per-step use of the FMUs.
 
-    A macro step evaluates the phasors at t, t + h, t + 2h, ...: multiplying by the
-    precomputed exp(i w_e h) is exact to rounding (relative phase error ~1e-16 per step,
-    ~2e-11 after three hours at h = 0.05 s) and several times cheaper than exp().  Any other
-    time is evaluated exactly.  ``snapshot``/``restore`` make the sequence reproducible
-    through FMU state save and restore.
+    A co-simulation asks for them at t = k h, k = 0, 1, 2, ...  There they are computed
+    ``block`` steps at a time as one matrix product, with the phasor steps
+    exp(i w_e m h), m = 0..block, evaluated once per step size h and each block starting from
+    the exact phasors exp(i w_e t_b): exact to rounding, nothing accumulates over a long run,
+    and a fraction of a microsecond per step instead of one exp() or rotation per component.
+    The sums at k h depend only on k and h (block k // block), so a run restored from a saved
+    state repeats the same numbers bit for bit once h is restored (:meth:`snapshot`).  A time off
+    the grid is evaluated directly.
+
+    coefficients: complex (n_components, m); ramp: the realisation's ramp factor r(t).
     """
 
-    def __init__(self, omega_e):
+    def __init__(self, omega_e, coefficients, ramp, block=256):
         self.omega_e = np.asarray(omega_e, dtype=float)
-        self._t = None
-        self._e = None
-        self._h = None
-        self._rot = None
+        self.coefficients = np.asarray(coefficients, dtype=complex).reshape(self.omega_e.size, -1)
+        self.ramp = ramp
+        self.block_length = int(block)
+        self._step = None  # the grid's step h [s]
+        self._phasor_steps = None
+        self._block_key = None
+        self._block = None
 
     def at(self, t):
+        """The m sums at time t [s] (direct evaluation)."""
         t = float(t)
-        if self._t is not None:
-            if t == self._t:
-                return self._e
-            h = t - self._t
-            if self._h is not None and abs(h - self._h) <= 1e-9 * max(1.0, abs(self._h)):
-                self._e = self._e * self._rot
-                self._t = t
-                return self._e
-            if h > 0:
-                self._h, self._rot = h, np.exp(1j * self.omega_e * h)
-        self._e = np.exp(1j * self.omega_e * t)
-        self._t = t
-        return self._e
+        return np.real(np.exp(1j * self.omega_e * t) @ self.coefficients) * self.ramp(t)
+
+    def grid_step(self, step):
+        """The grid's step h for a step the master passes: the first one seen, for as long as later ones
+        are within a nanosecond of it.  Masters that count integer nanoseconds (libcosim) pass steps
+        as differences of large doubles, 0.05 +- 2e-12 s after three hours: one grid (and one
+        discretisation of the hull), not a new one every step."""
+        if self._step is None or abs(step - self._step) > 1e-9:
+            self._step = float(step)
+            m = np.arange(self.block_length + 1) * self._step
+            self._phasor_steps = np.exp(1j * m[:, None] * self.omega_e[None, :])
+            self._block_key = None
+        return self._step
+
+    def on_grid(self, t, step):
+        """(block, m) with the sums at t in row m of ``block`` (the next step's in row m + 1) when t is
+        on the grid k h (to 1e-9 s: the master passes k h or an accumulated sum); None otherwise.
+
+        ``block`` is the same array object for every step of one block, a new one for the next.
+        """
+        if step <= 0:
+            return None
+        h = self.grid_step(step)
+        k = round(t / h)
+        if k < 0 or abs(t - k * h) > 1e-9 * max(1.0, abs(t)):
+            return None
+        b, m = divmod(k, self.block_length)
+        if self._block_key != b:
+            self._block = self._sums_of_block(b)
+            self._block_key = b
+        return self._block, m
+
+    def _sums_of_block(self, b):
+        """The sums at (b block + m) h, m = 0..block: array (block + 1, m) (the last row starts block b + 1)."""
+        t_b = b * self.block_length * self._step
+        start = np.exp(1j * self.omega_e * t_b)[:, None] * self.coefficients
+        times = t_b + np.arange(self.block_length + 1) * self._step
+        return np.real(self._phasor_steps @ start) * np.asarray(self.ramp(times))[:, None]
 
     def snapshot(self):
-        if self._t is None:
-            return None
-        return {"t": self._t, "e_re": self._e.real.tolist(), "e_im": self._e.imag.tolist(),
-                "h": self._h, "rot_re": None if self._rot is None else self._rot.real.tolist(),
-                "rot_im": None if self._rot is None else self._rot.imag.tolist()}
+        return {"step": self._step}
 
     def restore(self, snap):
-        if snap is None:
-            self._t = self._e = self._h = self._rot = None
-            return
-        self._t = float(snap["t"])
-        self._e = np.array(snap["e_re"]) + 1j * np.array(snap["e_im"])
-        self._h = snap["h"]
-        self._rot = None if snap["rot_re"] is None else np.array(snap["rot_re"]) + 1j * np.array(snap["rot_im"])
+        step = (snap or {}).get("step")
+        self._step = None
+        if step is not None:
+            self.grid_step(step)
 
 
 class WaveProbe:
@@ -272,10 +299,20 @@ class WaveProbe:
             raise ValueError(f"z = {z!r}: the probe must be at or below the calm waterline")
         self.components = components
         self.omega_e = components.encounter_frequency(speed)
-        self.clock = PhasorClock(self.omega_e)
         c = components.complex_amplitudes(x)
         self._eta = c
         self._w = c * (1j * components.omega * np.exp(components.wavenumber * z))
+        self._w_sums = WaveSumsOnSteps(self.omega_e, self._w, components.ramp)
+        self._block = None  # the last block of sums and its values as floats
+        self._block_values = None
+
+    def snapshot(self):
+        """What the next values depend on beyond the time (JSON-ready)."""
+        return self._w_sums.snapshot()
+
+    def restore(self, snap):
+        self._w_sums.restore(snap)
+        self._block = None
 
     def values(self, t):
         """(elevation above the point [m], vertical velocity at the point [m/s]) at time t [s], ramped."""
@@ -283,12 +320,19 @@ class WaveProbe:
         r = self.components.ramp(float(t))
         return float(np.real(e @ self._eta)) * r, float(np.real(e @ self._w)) * r
 
-    def vertical_velocity(self, t):
+    def vertical_velocity(self, t, step=0.0):
         """Vertical orbital velocity at the point [m/s] at time t [s], ramped (the wing's per-step need).
 
-        Phasors from the probe's :class:`PhasorClock` (rotated between equal steps).
+        ``step``: the macro step h when t is on the grid k h (values a block of steps at a time,
+        see :class:`WaveSumsOnSteps`); 0 evaluates directly.
         """
-        return float(np.real(self.clock.at(t) @ self._w)) * self.components.ramp(float(t))
+        found = self._w_sums.on_grid(t, step)
+        if found is None:
+            return float(self._w_sums.at(t)[0])
+        block, m = found
+        if block is not self._block:
+            self._block, self._block_values = block, block[:, 0].tolist()
+        return self._block_values[m]
 
 
 @dataclass(frozen=True)

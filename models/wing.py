@@ -135,13 +135,10 @@ class FlappingWing:
         self._a = (geometry.pivot_fraction - 0.5) / 0.5
         self._semichord = semichord
         self._added_mass = math.pi * self.rho / 4.0 * geometry.chord_squared_integral
+        self._area, self._mean_chord = geometry.area, geometry.mean_aerodynamic_chord
+        self.arm = self.x_position - self.x_r  # x_w - x_r [m]: the wing's lever arm about the rotation centre
 
     # --- kinematics -------------------------------------------------------
-    @property
-    def arm(self):
-        """x_w - x_r [m]: the wing's lever arm about the rotation centre."""
-        return self.x_position - self.x_r
-
     @property
     def z_mean(self):
         return -self.depth
@@ -185,13 +182,15 @@ class FlappingWing:
     def forces(self, k: WingKinematics):
         """Forces on the hull and the wing's own quantities, as a dict of floats (SI)."""
         U = self.speed
-        zdot = self.vertical_velocity(k)
+        arm = self.arm
+        zdot = k.heave_velocity - arm * k.pitch_velocity
         vrel = k.incident_vertical_velocity - zdot
         phi = math.atan2(vrel, U)
         alpha = k.theta - k.pitch + phi
         alpha_lift = self.effective_angle(k) if self.unsteady else alpha
-        q = 0.5 * self.rho * (U * U + vrel * vrel) * self.geometry.area
-        cl, cd = self.lift_curve.coefficients(alpha_lift)
+        geometry, curve = self.geometry, self.lift_curve
+        q = 0.5 * self.rho * (U * U + vrel * vrel) * self._area
+        cl, cd = curve.coefficients(alpha_lift)
         lift, drag = q * float(cl), q * float(cd)  # cl, cd are floats on the per-step path
         noncirculatory_moment = 0.0
         if self.unsteady:
@@ -207,21 +206,20 @@ class FlappingWing:
         s, c = math.sin(phi), math.cos(phi)
         thrust = lift * s - drag * c
         fz = lift * c + drag * s
-        z_w = self.z_mean + self.vertical_displacement(k)
-        m5 = -self.arm * fz + ((z_w - self.z_r) * thrust if self.include_thrust_moment else 0.0)
+        displacement = k.heave - arm * k.pitch
+        m5 = -arm * fz + ((self.z_mean + displacement - self.z_r) * thrust if self.include_thrust_moment else 0.0)
         # hydrodynamic moment about the pivot, nose up +: normal force at the centre of pressure
         normal = lift * math.cos(alpha) + drag * math.sin(alpha)
-        chord = self.geometry.mean_aerodynamic_chord
-        x_cp = 0.25 if abs(alpha) <= self.lift_curve.stall_angle else 0.25 + 0.25 * min(1.0, abs(math.sin(alpha)))
-        pivot_torque = normal * (self.geometry.pivot_fraction - x_cp) * chord + noncirculatory_moment
+        x_cp = 0.25 if abs(alpha) <= curve.stall_angle else 0.25 + 0.25 * min(1.0, abs(math.sin(alpha)))
+        pivot_torque = normal * (geometry.pivot_fraction - x_cp) * self._mean_chord + noncirculatory_moment
         # the actuator holds the wing against the hydrodynamic moment (wing inertia neglected)
         actuator_power = -pivot_torque * k.theta_rate
         return {
             "heave_force": fz, "pitch_moment": m5, "thrust": thrust, "lift": lift, "drag": drag,
             "angle_of_attack": alpha, "effective_angle_of_attack": alpha_lift, "inflow_angle": phi,
             "pivot_torque": pivot_torque, "actuator_power": actuator_power,
-            "wing_vertical_velocity": zdot, "wing_vertical_displacement": self.vertical_displacement(k),
-            "stalled": float(self.lift_curve.stalled(alpha_lift)),
+            "wing_vertical_velocity": zdot, "wing_vertical_displacement": displacement,
+            "stalled": 1.0 if curve.stalled(alpha_lift) else 0.0,
         }
 
     # --- linearisation (the frequency-domain reference) ---------------------

@@ -38,23 +38,22 @@ def run_in_process(scenario, db, duration=None):
            StateFeedbackPitch((cp["k_heave"], cp["k_pitch"], cp["k_heave_rate"], cp["k_pitch_rate"]), **limits))
     wing = sim.model_wing()
     probe = waves.probe(wing.x_position, -wing.depth, wing.speed)
-    probe.vertical_velocity(0.0)  # as the Wing FMU does when it leaves initialisation (same phasor sequence)
-    hull.accelerations()  # as the Hull FMU does when it publishes its initial outputs
+    hull.set_initial()  # as the Hull FMU does when it leaves initialisation
     out = np.zeros((n + 1, 3))
     force = np.zeros(2)
     theta_prev, rate_prev = 0.0, 0.0
     t0 = time.perf_counter()
     for k in range(n):
         t = k * h
-        x = hull.step(t, h, force)
-        acc = hull.accelerations()
+        hull.step(t, h, force)
+        x = hull.motions()
         theta = law.step(x[0], x[1], x[2], x[3], sim.speed, h)
-        v_inc = probe.vertical_velocity(t + h)
+        v_inc = probe.vertical_velocity(t + h, h)
         rate = (theta - theta_prev) / h
-        kin = WingKinematics(x[0], x[1], x[2], x[3], theta, rate, v_inc, acc[0], acc[1], (rate - rate_prev) / h)
+        kin = WingKinematics(x[0], x[1], x[2], x[3], theta, rate, v_inc, x[4], x[5], (rate - rate_prev) / h)
         wing.advance_unsteady(kin, h)
         f = wing.forces(kin)
-        force = np.array([f["heave_force"], f["pitch_moment"]])
+        force = (f["heave_force"], f["pitch_moment"])
         theta_prev, rate_prev = theta, rate
         out[k + 1] = (x[0], x[1], f["thrust"])
     wall = time.perf_counter() - t0

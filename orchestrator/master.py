@@ -120,11 +120,33 @@ class FMUUnit:
         self.worst_status = 0
         # the per-step calls go straight to the FMU's C functions (fmpy set their argtypes);
         # the status is checked here, where the unit and the call are known
-        dll = self.slave.dll
         self._c = self.slave.component
-        self._set_real, self._get_real, self._do_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+        self._set_real, self._get_real, self._do_step = self._step_functions()
         self.slave.setupExperiment(startTime=0.0)
         self.slave.enterInitializationMode()
+
+    def runs_python(self):
+        """True for an FMU exported by pythonfmu: its C side takes the GIL for every call."""
+        return "pythonfmu" in (self.md.generationTool or "").lower()
+
+    def _step_functions(self):
+        """fmi2SetReal, fmi2GetReal, fmi2DoStep of the loaded FMU for the per-step calls.
+
+        ctypes releases the GIL around a foreign call, and a pythonfmu FMU's first act is to take
+        it back: for those FMUs the same library is also opened as a ``ctypes.PyDLL`` (same handle,
+        calls made holding the GIL), which saves the hand-over twice per call.  Any other FMU is
+        called as fmpy loaded it, with the GIL released.
+        """
+        dll = self.slave.dll
+        if not self.runs_python():
+            return dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+        self._pydll = ctypes.PyDLL(dll._name)
+        out = []
+        for name in ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep"):
+            f, loaded = getattr(self._pydll, name), getattr(dll, name)
+            f.argtypes, f.restype = loaded.argtypes, loaded.restype
+            out.append(f)
+        return tuple(out)
 
     def set_parameters(self, params):
         for key, value in params.items():
@@ -381,17 +403,17 @@ class CoSimulation:
                     ctl.set_parameters(ctl.fixed_parameters)
                 else:
                     ctl.set_parameters(self.controller_parameters())
-                np.take(bus, ctl_idx, out=ctl.inputs)
+                bus.take(ctl_idx, out=ctl.inputs)
                 ctl.push()
                 ctl.exit_initialization()
                 ctl.pull()
                 current = "wing"
                 wing.set_parameters(self.wing_parameters())
-                np.take(bus, wing_idx, out=wing.inputs)
+                bus.take(wing_idx, out=wing.inputs)
                 wing.push()
                 wing.exit_initialization()
                 wing.pull()
-                np.take(bus, hull_idx, out=hull.inputs)
+                bus.take(hull_idx, out=hull.inputs)
             hull.push()
             data[0] = bus[:nrec]
             checkpoint_steps = max(1, int(round(checkpoint_every / h))) if checkpoint is not None else 0
@@ -399,47 +421,65 @@ class CoSimulation:
             if resume is not None:
                 start = steps_done = resume.restore(units, data, names)
                 if with_wing:
-                    np.take(bus, hull_idx, out=hull.inputs)
+                    bus.take(hull_idx, out=hull.inputs)
                 hull.push()
+            # the loop's names bound once: it runs 216 000 times for the paper's 3 hours
+            hull_step, hull_pull, hull_push = hull.step, hull.pull, hull.push
+            if with_wing:
+                ctl_step, ctl_pull, ctl_push, ctl_in = ctl.step, ctl.pull, ctl.push, ctl.inputs
+                wing_step, wing_pull, wing_push, wing_in = wing.step, wing.pull, wing.push, wing.inputs
+                hull_in, take = hull.inputs, bus.take
+            gauss_seidel = with_wing and not jacobi
+            record_row, ones = bus[:nrec], np.ones(nrec + 1)
             for k in range(start, n):
                 t = k * h
-                if jacobi and with_wing:
+                if gauss_seidel:
                     current = "hull"
-                    hull.step(t, h)
+                    hull_step(t, h)
+                    hull_pull()
                     current = "controller"
-                    ctl.step(t, h)
+                    take(ctl_idx, out=ctl_in)
+                    ctl_push()
+                    ctl_step(t, h)
+                    ctl_pull()
                     current = "wing"
-                    wing.step(t, h)
-                    hull.pull()
-                    ctl.pull()
-                    wing.pull()
-                    np.take(bus, ctl_idx, out=ctl.inputs)
-                    np.take(bus, wing_idx, out=wing.inputs)
-                    ctl.push()
-                    wing.push()
-                    np.take(bus, hull_idx, out=hull.inputs)
-                    hull.push()
+                    take(wing_idx, out=wing_in)
+                    wing_push()
+                    wing_step(t, h)
+                    wing_pull()
+                    take(hull_idx, out=hull_in)
+                    current = "hull"
+                    hull_push()
+                elif with_wing:  # Jacobi: every unit steps from the same outputs
+                    current = "hull"
+                    hull_step(t, h)
+                    current = "controller"
+                    ctl_step(t, h)
+                    current = "wing"
+                    wing_step(t, h)
+                    current = "hull"
+                    hull_pull()
+                    current = "controller"
+                    ctl_pull()
+                    current = "wing"
+                    wing_pull()
+                    take(ctl_idx, out=ctl_in)
+                    take(wing_idx, out=wing_in)
+                    current = "controller"
+                    ctl_push()
+                    current = "wing"
+                    wing_push()
+                    take(hull_idx, out=hull_in)
+                    current = "hull"
+                    hull_push()
                 else:
                     current = "hull"
-                    hull.step(t, h)
-                    hull.pull()
-                    if with_wing:
-                        current = "controller"
-                        np.take(bus, ctl_idx, out=ctl.inputs)
-                        ctl.push()
-                        ctl.step(t, h)
-                        ctl.pull()
-                        current = "wing"
-                        np.take(bus, wing_idx, out=wing.inputs)
-                        wing.push()
-                        wing.step(t, h)
-                        wing.pull()
-                        np.take(bus, hull_idx, out=hull.inputs)
-                        current = "hull"
-                        hull.push()
-                data[k + 1] = bus[:nrec]
+                    hull_step(t, h)
+                    hull_pull()
+                data[k + 1] = record_row
                 steps_done = k + 1
-                self._check_finite(data, k + 1, names, t + h)
+                if not math.isfinite(bus.dot(ones)):  # NaN or inf anywhere on the bus: find it and stop
+                    self._check_finite(data, k + 1, names, t + h)
                 if (k + 1) % 20 == 0:
                     bar.update(t + h, time.perf_counter() - t_wall)
                 if checkpoint is not None and (k + 1) % checkpoint_steps == 0 and k + 1 < n:
@@ -474,8 +514,7 @@ class CoSimulation:
     @staticmethod
     def _check_finite(data, k, names, t):
         row = data[k]
-        total = row.sum()  # NaN or inf anywhere makes the sum non-finite (a cheap test each step)
-        if not math.isfinite(total) and not np.all(np.isfinite(row)):
+        if not np.all(np.isfinite(row)):
             bad = names[int(np.flatnonzero(~np.isfinite(row))[0])]
             unit, var = bad.split(".", 1)
             raise CoSimulationError(unit, t, f"output {var!r} is not finite ({row[names.index(bad)]})")

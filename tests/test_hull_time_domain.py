@@ -137,7 +137,8 @@ def _td_decay(model, x0, t):
     dt = t[1] - t[0]
     out = [hull.state[:2].copy()]
     for k in range(t.size - 1):
-        out.append(hull.step(k * dt, dt, (0.0, 0.0))[:2].copy())
+        hull.step(k * dt, dt, (0.0, 0.0))
+        out.append(hull.state[:2])
     return np.array(out)
 
 
@@ -196,3 +197,27 @@ def test_free_decay_matches_the_frequency_domain_model(db, speed_kn, x0):
     scale = np.abs(x0).max()
     dof = int(np.argmax(np.abs(x0)))
     assert np.max(np.abs(td[:, dof] - fd[:, dof])) < 0.01 * scale
+
+
+def test_stepping_on_and_off_the_step_grid_agree(model):
+    """The block-precomputed wave part equals the direct per-step evaluation (same first-order hold),
+    and the accelerations carried by the step matrix equal rows 2-3 of A x + B (F_exc + F_ext)."""
+    from flapfoil.models.waves import SeaState
+
+    sea = SeaState.from_parameters(hs=5.0, tp=11.0, n_components=120, seed=2, ramp_duration=10.0).components()
+    h = 0.05
+    on, off = TimeDomainHull(model, sea), TimeDomainHull(model, sea)
+    off._sums.on_grid = lambda t, step: None  # as if t were never k h: every step evaluated directly
+    on.set_initial(heave=0.1)
+    off.set_initial(heave=0.1)
+    rng = np.random.default_rng(1)
+    for k in range(1000):  # across three blocks of 256 steps, with a force that changes every step
+        force = tuple(rng.normal(size=2) * (2e5, 3e6))
+        on.step(k * h, h, force)
+        off.step(k * h, h, force)
+    scale = np.abs(on.state).max()
+    np.testing.assert_allclose(on.state, off.state, rtol=0, atol=1e-10 * scale)
+    expected = model.accelerations(on.state, on.excitation_force(on.time) + np.array(force))
+    np.testing.assert_allclose(on.accelerations(), expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+    assert on.motions()[:4] == on.state[:4].tolist()
+    assert on.wave_elevation_now == pytest.approx(on.wave_elevation(on.time), rel=1e-10, abs=1e-12)

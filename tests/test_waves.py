@@ -129,3 +129,38 @@ def test_wave_probe_velocity_only_equals_the_pair():
     probe = c.probe(x=10.0, z=-5.0, speed=4.0)
     for t in (1.0, 33.3):
         assert probe.vertical_velocity(t) == probe.values(t)[1]
+
+
+def test_wave_sums_on_the_step_grid_equal_the_direct_sum_for_hours():
+    """Block evaluation on t = k h agrees with the direct sum to rounding, across block edges and after
+    three hours (nothing accumulates), and ramps like the realisation."""
+    c = SeaState.from_parameters(hs=5.0, tp=11.0, n_components=200, seed=1, ramp_duration=20.0).components()
+    probe = c.probe(x=15.0, z=-7.0, speed=5.45)
+    h = 0.05
+    sums = probe._w_sums
+    for k in (0, 1, 17, 255, 256, 257, 400, 216000 - 1, 216000):
+        on_grid = probe.vertical_velocity(k * h, h)
+        direct = float(c.vertical_velocity(k * h, x=15.0, z=-7.0, speed=5.45))
+        assert on_grid == pytest.approx(direct, rel=1e-11, abs=1e-13), k
+        block, m = sums.on_grid(k * h, h)
+        assert block[m + 1, 0] == pytest.approx(float(sums.at((k + 1) * h)[0]), rel=1e-11, abs=1e-13)
+    # a master counting in integer nanoseconds: time and step off by a few ulps are the same grid
+    t = 600 * h * (1 + 3e-16)
+    assert probe.vertical_velocity(t, h * (1 - 2e-16)) == probe.vertical_velocity(600 * h, h)
+    t_end = 10800.0
+    jittered = (t_end + h) - t_end  # a step as the difference of two large times: 0.05 + 1.8e-12
+    assert jittered != h and sums.grid_step(jittered) == h
+    assert sums.grid_step(h + 2e-9) == h + 2e-9  # a step that really differs makes a new grid
+    # off the grid: the direct sum
+    assert probe.vertical_velocity(600 * h + 0.01, h) == float(sums.at(600 * h + 0.01)[0])
+
+
+def test_wave_sums_on_the_grid_depend_only_on_the_step_index():
+    """What makes FMU state restore bit for bit without saving any of it: a fresh evaluator asked for
+    step k mid-block gives exactly what a long-running one gave."""
+    c = SeaState.from_parameters(hs=3.0, tp=9.0, n_components=80, seed=5).components()
+    running = c.probe(x=10.0, z=-5.0, speed=4.0)
+    h = 0.04
+    sequence = [running.vertical_velocity(k * h, h) for k in range(0, 700)]
+    fresh = c.probe(x=10.0, z=-5.0, speed=4.0)
+    assert [fresh.vertical_velocity(k * h, h) for k in range(333, 700)] == sequence[333:]
