@@ -63,15 +63,28 @@ def source_hash(spec: UnitSpec, models_dir=MODELS_DIR, fmus_dir=FMUS_DIR) -> str
     return h.hexdigest()[:10]
 
 
+def hull_database(hull, models_dir=MODELS_DIR):
+    """(data set name, database path) of a built-in hull (its database in models_dir/data) or of a
+    database file (.nc) the user built with ``flapfoil hydro build``."""
+    from flapfoil.models.hydrodynamic_database import database_source
+
+    name, path = database_source(hull)
+    if Path(hull).suffix != ".nc":
+        path = Path(models_dir) / "data" / path.name
+    return name, path
+
+
 def _hull_data_sets(hulls, models_dir):
-    """Fit every stored speed of each hull's committed database (what the Hull FMU embeds)."""
+    """Fit every stored speed of each hull's database (what the Hull FMU embeds)."""
     from flapfoil.models.hydrodynamic_database import load_database
     from flapfoil.models.radiation_fit import fit_all_speeds
 
     sets = {}
     for hull in hulls:
-        path = Path(models_dir) / "data" / f"{hull}_hydrodynamics.nc"
-        sets[hull] = fit_all_speeds(load_database(path))
+        name, path = hull_database(hull, models_dir)
+        if name in sets:
+            raise ValueError(f"hulls {list(hulls)}: two databases would both be embedded as {name!r}")
+        sets[name] = fit_all_speeds(load_database(path))
     return sets
 
 

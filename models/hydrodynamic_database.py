@@ -458,6 +458,17 @@ def default_database_path(hull_name: str) -> Path:
     return DATA_DIR / f"{hull_name}_hydrodynamics.nc"
 
 
+def database_source(hull: str):
+    """(data set name, database path) for a scenario's ``ship.hull``: a built-in hull's name, or the path
+    of a database file (.nc, from ``flapfoil hydro build``) whose name is the file's stem less a trailing
+    ``_hydrodynamics``.  The Hull FMU embeds the data set under that name."""
+    path = Path(hull)
+    if path.suffix != ".nc":
+        return hull, default_database_path(hull)
+    name = path.stem[:-len("_hydrodynamics")] if path.stem.endswith("_hydrodynamics") else path.stem
+    return name or path.stem, path
+
+
 def default_speeds(length):
     """Forward speeds [m/s] of a default database: Fn 0 to 0.35 by 0.05, plus the paper's 10.6 and 12.9 kn."""
     from .constants import KNOT, speed_from_froude

@@ -220,11 +220,28 @@ def cmd_hull_fit(args):
 def cmd_fmu_build(args):
     from flapfoil.fmus.build import UNITS, build_fmu
 
+    from flapfoil.fmus.build import hull_database
+    from flapfoil.models.hydrodynamic_database import load_database
+
     units = [u.strip() for u in args.units.split(",")] if args.units else list(UNITS)
     for u in units:
         if u not in UNITS:
             raise UserError(f"--units {u!r}: expected some of {', '.join(UNITS)}")
-        print(f"wrote {build_fmu(u, args.out)}")
+    hulls = tuple(args.hull or ["paper_ship"])
+    names = []
+    for hull in hulls:
+        name, path = hull_database(hull)
+        try:
+            load_database(path)
+        except (FileNotFoundError, ValueError) as err:
+            raise UserError(f"--hull {hull!r}: {err}") from None
+        if name in names:
+            raise UserError(f"--hull {hull!r}: a second database named {name!r} (the Hull FMU's hull_data_set)")
+        names.append(name)
+    for u in units:
+        print(f"wrote {build_fmu(u, args.out, **({'hulls': hulls} if u == 'hull' else {}))}")
+    if "hull" in units:
+        print(f"  Hull.fmu data sets (parameter hull_data_set): {', '.join(names)}")
     return 0
 
 
@@ -423,6 +440,9 @@ def build_parser():
     fb = fmu.add_parser("build", help="build the FMUs (pythonfmu)")
     fb.add_argument("--out", default="build/fmus", help="output directory")
     fb.add_argument("--units", default=None, help="comma-separated units (default: all)")
+    fb.add_argument("--hull", action="append", default=None,
+                    help="hull the Hull FMU embeds: a built-in name or a database file from 'flapfoil hydro build' "
+                         "(repeatable; default paper_ship)")
     fb.set_defaults(func=cmd_fmu_build)
 
     fd = fmu.add_parser("docs", help="write the FMUs' variable documentation from their model descriptions")

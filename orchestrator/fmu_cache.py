@@ -1,7 +1,8 @@
 """Built FMUs, kept in a cache keyed by the content hash of what they embed.
 
 An FMU is rebuilt when its sources (the embedded models, the slave, the
-support code) or its data (the hull's database) change: the key is their
+support code) or its data (the hull's database: a built-in one or the
+user's .nc file) change: the key is their
 hash, so a stale FMU is never used.  Each FMU is extracted once, beside it.
 Builds are atomic (a folder renamed into place), so parallel workers that
 race for the same FMU never see half of one.
@@ -16,7 +17,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from flapfoil.fmus.build import MODELS_DIR, UNITS, build_fmu, source_hash
+from flapfoil.fmus.build import UNITS, build_fmu, hull_database, source_hash
 
 
 def cache_dir() -> Path:
@@ -29,7 +30,9 @@ def _data_hash(unit, hulls):
         return ""
     h = hashlib.sha256()
     for hull in hulls:
-        h.update((MODELS_DIR / "data" / f"{hull}_hydrodynamics.nc").read_bytes())
+        name, path = hull_database(hull)
+        h.update(name.encode())
+        h.update(Path(path).read_bytes())
     return h.hexdigest()[:10]
 
 

@@ -277,7 +277,10 @@ class CoSimulation:
 
     # --- parameters ----------------------------------------------------------
     def hull_parameters(self):
-        return {"hull_data_set": self.scenario.ship.hull, "speed": self.speed, **sea_parameters(self.scenario, self.length)}
+        from flapfoil.models.hydrodynamic_database import database_source
+
+        return {"hull_data_set": database_source(self.scenario.ship.hull)[0], "speed": self.speed,
+                **sea_parameters(self.scenario, self.length)}
 
     def wing_parameters(self):
         w = self.scenario.wing

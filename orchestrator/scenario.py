@@ -277,7 +277,24 @@ def load_scenario(path, overrides=()) -> Scenario:
         key, value = _parse_set(item)
         _apply_set(data, key, value)
     data.setdefault("name", path.stem)
-    return scenario_from_dict(data, str(path), path)
+    scenario = scenario_from_dict(data, str(path), path)
+    _resolve_files(scenario, path.parent)
+    return scenario
+
+
+def _resolve_files(scenario, folder):
+    """Relative file paths in a scenario (a hull database, a controller FMU) are relative to the
+    scenario file's folder; one that exists only relative to the working directory is kept as given."""
+    def resolve(value):
+        p = Path(value)
+        if p.is_absolute() or not (folder / p).exists():
+            return value
+        return str((folder / p).resolve())
+
+    if Path(scenario.ship.hull).suffix:
+        scenario.ship.hull = resolve(scenario.ship.hull)
+    if scenario.controller.fmu is not None:
+        scenario.controller.fmu.path = resolve(scenario.controller.fmu.path)
 
 
 def scenario_from_dict(data: dict, source="scenario", path=None) -> Scenario:
@@ -305,11 +322,6 @@ def check_against_hull(scenario: Scenario, source="scenario"):
         db = load_database(db_path)
     except (FileNotFoundError, ValueError) as err:
         raise ScenarioError(f"{source}: key 'ship.hull' = {hull!r}: {err}") from None
-    if Path(hull).suffix:
-        # a readable database, but the Hull FMU embeds only the hulls whose databases live in models/data
-        raise ScenarioError(f"{source}: key 'ship.hull' = {hull!r}: the Hull FMU cannot embed a database from a "
-                            f"file yet; expected a hull with a database in models/data "
-                            f"({', '.join(h for h in BUILTIN_HULLS if default_database_path(h).is_file())})")
     U = scenario.ship.speed
     speeds = db.speeds
     if min(abs(speeds - U)) > 1e-3:

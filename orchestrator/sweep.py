@@ -167,7 +167,7 @@ def run_sweep(path, workers=None, scheduler=None, progress=True, out_dir=None):
         else:
             todo.append(c)
     if todo:
-        _prebuild_fmus()
+        _prebuild_fmus(todo)
         summaries.update(_execute(todo, cases_dir, workers, scheduler, progress))
     ordered = [summaries[c["id"]] for c in cases]
     dataset = collect(sweep, ordered)
@@ -175,11 +175,22 @@ def run_sweep(path, workers=None, scheduler=None, progress=True, out_dir=None):
     return dataset, ordered, len(todo)
 
 
-def _prebuild_fmus():
+def _prebuild_fmus(cases):
     # build once here, so the workers find them in the cache rather than building in parallel
     from .fmu_cache import ensure_fmu
 
-    for unit in ("hull", "controller", "wing"):
+    hulls = set()
+    for case in cases:
+        try:
+            hulls.add(load_scenario(case["base"], case["sets"]).ship.hull)
+        except ScenarioError:
+            pass  # that case fails on its own, with its message
+    for hull in sorted(hulls):
+        try:
+            ensure_fmu("hull", (hull,))
+        except Exception:
+            pass  # likewise: a hull whose database does not load is that case's error
+    for unit in ("controller", "wing"):
         ensure_fmu(unit)
 
 

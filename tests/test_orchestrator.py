@@ -57,6 +57,40 @@ def short(name, duration=120.0, **overrides):
     return load_scenario(SCENARIOS / f"{name}.yaml", sets)
 
 
+def test_a_hull_database_file_is_embedded_in_the_hull_fmu(tmp_path, monkeypatch):
+    """ship.hull given as a database file beside the scenario: the Hull FMU embeds the fit of that file.
+    With the committed database's excitation doubled, the bare hull's motions double exactly (a linear
+    system; doubling is exact in floating point) while the incident wave is the same."""
+    from flapfoil.models.hydrodynamic_database import default_database_path
+
+    with xr.open_dataset(default_database_path("paper_ship")) as stored:
+        raw = stored.load()
+    for name in ("excitation_force", "Froude_Krylov_force", "diffraction_force"):
+        if name in raw:
+            raw[name] = 2.0 * raw[name]
+    folder = tmp_path / "project"
+    folder.mkdir()
+    raw.to_netcdf(folder / "doubled_hydrodynamics.nc")
+    (folder / "s.yaml").write_text(f"extends: {SCENARIOS / 'paper_ss5_10p6kn_no_wing.yaml'}\n"
+                                   "ship:\n  hull: doubled_hydrodynamics.nc\nsimulation:\n  duration: 300\n")
+    monkeypatch.chdir(tmp_path)  # the relative path is the scenario file's, not the working directory's
+    custom = load_scenario(folder / "s.yaml")
+    assert custom.ship.hull == str(folder / "doubled_hydrodynamics.nc")
+    base = load_scenario(SCENARIOS / "paper_ss5_10p6kn_no_wing.yaml", ["simulation.duration=300"])
+    runs = {}
+    for label, scenario in (("custom", custom), ("base", base)):
+        sim = CoSimulation(scenario, check_against_hull(scenario))
+        record = sim.run()
+        assert not record.failed, record.failed
+        runs[label] = (sim.hull_parameters()["hull_data_set"], record.columns)
+    assert runs["custom"][0] == "doubled" and runs["base"][0] == "paper_ship"
+    c, b = runs["custom"][1], runs["base"][1]
+    assert np.abs(b["hull.heave"]).max() > 0.1
+    for v in ("heave", "pitch", "heave_acceleration"):
+        np.testing.assert_allclose(c[f"hull.{v}"], 2.0 * b[f"hull.{v}"], rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(c["hull.wave_elevation"], b["hull.wave_elevation"])
+
+
 def test_same_scenario_and_seed_give_identical_numbers():
     a = run_scenario(short("paper_ss5_10p6kn"), write=False)[1]
     b = run_scenario(short("paper_ss5_10p6kn"), write=False)[1]

@@ -66,11 +66,7 @@ def test_corrupt_database_and_corrupt_fmu_are_clear_errors(tmp_path, capsys):
     bad_db.write_bytes(b"not a netcdf file at all")
     bad_fmu = tmp_path / "broken.fmu"
     bad_fmu.write_bytes(b"PK\x03\x04 truncated")
-    from flapfoil.models.hydrodynamic_database import default_database_path
-
-    good_db = default_database_path("paper_ship")
     for override, text in ((f"ship:\n  hull: {bad_db}\n", "not a readable NetCDF"),
-                           (f"ship:\n  hull: {good_db}\n", "cannot embed a database from a file yet"),
                            (f"controller:\n  fmu:\n    path: {bad_fmu}\n", "not a readable FMU")):
         path = tmp_path / "s.yaml"
         path.write_text(f"extends: {PAPER}\n" + override)
