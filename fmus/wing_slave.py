@@ -5,7 +5,6 @@ do_step(t, dt) evaluates the forces at t + dt from the inputs the master set
 for t + dt.  The build replaces ``_flapfoil_embedded`` by a content-hashed name.
 """
 
-import numpy as np
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
 from _flapfoil_embedded import fmu_support, waves, wing
@@ -114,12 +113,12 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
     def internal_state(self):
         if self._wing is None:
             return {}
-        return {"wagner": self._wing.wagner_state.tolist(), "theta_prev": self._theta_prev,
+        return {"wagner": list(self._wing.wagner_state), "theta_prev": self._theta_prev,
                 "theta_rate_prev": self._theta_rate_prev, "t": self._time, "waves": self._probe.snapshot()}
 
     def restore_internal_state(self, internal):
         if internal and self._wing is not None:
-            self._wing.wagner_state = np.array(internal["wagner"], dtype=float)
+            self._wing.wagner_state = [float(v) for v in internal["wagner"]]
             self._theta_prev = float(internal["theta_prev"])
             self._theta_rate_prev = float(internal["theta_rate_prev"])
             self._time = float(internal["t"])

@@ -75,10 +75,11 @@ class StateFeedbackPitch(PitchController):
         gains = tuple(float(g) for g in gains)
         if len(gains) != 4 or not all(math.isfinite(g) for g in gains):
             raise ValueError(f"gains = {gains!r}: expected four finite gains on heave, pitch and their rates")
-        self.gains = np.array(gains)
+        self.gains = gains  # K on (heave [rad/m], pitch [-], heave rate [rad s/m], pitch rate [s])
 
     def command(self, heave, pitch, heave_velocity, pitch_velocity, speed):
-        return -float(self.gains @ np.array([heave, pitch, heave_velocity, pitch_velocity]))
+        k3, k5, k3dot, k5dot = self.gains
+        return -(k3 * heave + k5 * pitch + k3dot * heave_velocity + k5dot * pitch_velocity)
 
 
 def make_controller(law, **params):

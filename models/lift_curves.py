@@ -15,6 +15,7 @@ numpy only: embedded in the Wing FMU (the airfoil tables travel with it).
 
 from __future__ import annotations
 
+import bisect
 import math
 import os
 
@@ -77,6 +78,8 @@ class LiftCurve:
             a, cl, cd = naca0012_static_table(airfoil_dir)
             self._alpha = np.radians(a)
             self._cl, self._cd = cl, cd
+            # the same table as float lists, for the per-step scalar path
+            self._alpha_list, self._cl_list, self._cd_list = self._alpha.tolist(), cl.tolist(), cd.tolist()
             self.stall_angle = float(self._alpha[np.argmax(cl[a < 30])]) / self.span_factor
         else:
             self.stall_angle = math.inf
@@ -95,10 +98,29 @@ class LiftCurve:
         mag = np.abs(a)
         return s * np.interp(mag, self._alpha, self._cl), np.interp(mag, self._alpha, self._cd)
 
+    def _section_scalar(self, alpha_eff):
+        """_section for one float: np.interp's formula on float lists (no array work per step)."""
+        a = (alpha_eff + math.pi) % (2 * math.pi) - math.pi
+        mag = abs(a)
+        xs = self._alpha_list
+        j = min(max(bisect.bisect_right(xs, mag) - 1, 0), len(xs) - 2)
+        if mag >= xs[-1]:
+            cl, cd = self._cl_list[-1], self._cd_list[-1]
+        else:
+            dx = mag - xs[j]
+            h = xs[j + 1] - xs[j]
+            cl = (self._cl_list[j + 1] - self._cl_list[j]) / h * dx + self._cl_list[j]
+            cd = (self._cd_list[j + 1] - self._cd_list[j]) / h * dx + self._cd_list[j]
+        return (cl if a > 0 else -cl if a < 0 else 0.0), cd
+
     def coefficients(self, alpha):
         """(C_L, C_D) at angle(s) of attack alpha [rad]."""
-        if isinstance(alpha, float) and self.model == "linear":  # the per-step path: plain floats
-            return self.chi * 2 * math.pi * self.span_factor * alpha, 0.0
+        if isinstance(alpha, float):  # the per-step path: plain floats
+            if self.model == "linear":
+                return self.chi * 2 * math.pi * self.span_factor * alpha, 0.0
+            cl, cd = self._section_scalar(alpha * self.span_factor)
+            cl = self.chi * cl
+            return cl, cd + cl * cl / (math.pi * self.aspect_ratio)
         if self.model == "linear":
             cl = self.chi * 2 * math.pi * self.span_factor * np.asarray(alpha, dtype=float)
             return cl, np.zeros_like(cl)

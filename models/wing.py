@@ -127,13 +127,17 @@ class FlappingWing:
         self.unsteady = bool(unsteady)
         self.include_thrust_moment = bool(include_thrust_moment)
         self.rho = float(rho)
-        self.wagner_state = np.zeros(len(WAGNER_A))
+        self.wagner_state = [0.0] * len(WAGNER_A)  # the lag states [rad], floats
         semichord = 0.5 * geometry.mean_aerodynamic_chord
-        self._wagner_rates = np.array(WAGNER_B) * self.speed / semichord
-        self._wagner_gain = np.array(WAGNER_A)
+        self._wagner_rates = [b * self.speed / semichord for b in WAGNER_B]
+        self._wagner_gain = list(WAGNER_A)
+        self._wagner_direct = 1.0 - sum(WAGNER_A)  # phi(0): the part of the lift that follows at once
+        self._decay_dt, self._decay = None, None
         # pivot position in semichords aft of mid-chord (Theodorsen's a)
         self._a = (geometry.pivot_fraction - 0.5) / 0.5
         self._semichord = semichord
+        # Theodorsen's downwash at 3/4 chord adds (1/2 - a) b dalpha/dt / U to the quasi-steady angle
+        self._three_quarter_lever = (0.5 - self._a) * semichord / self.speed
         self._added_mass = math.pi * self.rho / 4.0 * geometry.chord_squared_integral
         self._area, self._mean_chord = geometry.area, geometry.mean_aerodynamic_chord
         self.arm = self.x_position - self.x_r  # x_w - x_r [m]: the wing's lever arm about the rotation centre
@@ -159,24 +163,29 @@ class FlappingWing:
         return k.theta - k.pitch + self.inflow_angle(k)
 
     # --- unsteady lift states ---------------------------------------------
-    def _three_quarter_chord_angle(self, k):
-        # Theodorsen's downwash at 3/4 chord: adds (1/2 - a) b dalpha/dt / U to the quasi-steady angle
-        return self.quasi_steady_angle_of_attack(k) + (0.5 - self._a) * self._semichord * (k.theta_rate - k.pitch_velocity) / self.speed
+    def _three_quarter_chord_angle(self, k, alpha=None):
+        if alpha is None:
+            alpha = self.quasi_steady_angle_of_attack(k)
+        return alpha + self._three_quarter_lever * (k.theta_rate - k.pitch_velocity)
 
-    def effective_angle(self, k: WingKinematics):
-        """Circulatory (lagged) angle of attack: quasi-steady, or Wagner-filtered 3/4-chord angle."""
+    def effective_angle(self, k: WingKinematics, alpha=None):
+        """Circulatory (lagged) angle of attack: quasi-steady, or Wagner-filtered 3/4-chord angle.
+
+        alpha: the quasi-steady angle when the caller has it already."""
         if not self.unsteady:
-            return self.quasi_steady_angle_of_attack(k)
-        a34 = self._three_quarter_chord_angle(k)
-        return (1.0 - self._wagner_gain.sum()) * a34 + float(self.wagner_state.sum())
+            return self.quasi_steady_angle_of_attack(k) if alpha is None else alpha
+        return self._wagner_direct * self._three_quarter_chord_angle(k, alpha) + sum(self.wagner_state)
 
     def advance_unsteady(self, k: WingKinematics, dt):
-        """Advance the Wagner states over dt with the 3/4-chord angle held at its value for k."""
+        """Advance the Wagner states over dt with the 3/4-chord angle held at its value for k (exact for a
+        held input: each state relaxes as exp(-b_i U dt / (c/2)))."""
         if not self.unsteady:
             return
+        if dt != self._decay_dt:
+            self._decay_dt, self._decay = dt, [math.exp(-r * dt) for r in self._wagner_rates]
         a34 = self._three_quarter_chord_angle(k)
-        decay = np.exp(-self._wagner_rates * dt)
-        self.wagner_state = decay * self.wagner_state + (1.0 - decay) * self._wagner_gain * a34
+        self.wagner_state = [d * x + (1.0 - d) * g * a34
+                             for d, x, g in zip(self._decay, self.wagner_state, self._wagner_gain)]
 
     # --- forces -------------------------------------------------------------
     def forces(self, k: WingKinematics):
@@ -187,7 +196,7 @@ class FlappingWing:
         vrel = k.incident_vertical_velocity - zdot
         phi = math.atan2(vrel, U)
         alpha = k.theta - k.pitch + phi
-        alpha_lift = self.effective_angle(k) if self.unsteady else alpha
+        alpha_lift = self.effective_angle(k, alpha) if self.unsteady else alpha
         geometry, curve = self.geometry, self.lift_curve
         q = 0.5 * self.rho * (U * U + vrel * vrel) * self._area
         cl, cd = curve.coefficients(alpha_lift)

@@ -86,6 +86,17 @@ def test_static_naca0012_curve_stalls_and_recovers_flat_plate_values():
     assert np.all(cd > 0)
 
 
+def test_the_per_step_scalar_lift_curve_equals_the_array_curve():
+    """The Wing FMU's float path (bisect on lists) and the vectorised numpy path are one curve."""
+    curve = LiftCurve("naca0012_static", 8.0, chi=0.9)
+    alpha = np.concatenate([np.random.default_rng(3).uniform(-2 * math.pi, 2 * math.pi, 3000),
+                            curve._alpha / curve.span_factor, [0.0, math.pi, -math.pi]])
+    cl, cd = curve.coefficients(alpha)
+    scalar = np.array([curve.coefficients(float(a)) for a in alpha])
+    np.testing.assert_allclose(scalar[:, 0], cl, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(scalar[:, 1], cd, rtol=1e-12, atol=1e-14)
+
+
 def test_wagner_states_reproduce_theodorsen_for_harmonic_heave():
     wing = paper_wing(unsteady=True, speed=2.0)
     for k in (0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0):
