@@ -181,6 +181,7 @@ def _read_yaml(path: Path, chain=()):
         data = {}
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: expected a mapping of sections at the top level, got {type(data).__name__}")
+    _resolve_files(data, path.parent)
     parent = data.pop("extends", None)
     if parent is not None:
         if not isinstance(parent, str):
@@ -277,24 +278,22 @@ def load_scenario(path, overrides=()) -> Scenario:
         key, value = _parse_set(item)
         _apply_set(data, key, value)
     data.setdefault("name", path.stem)
-    scenario = scenario_from_dict(data, str(path), path)
-    _resolve_files(scenario, path.parent)
-    return scenario
+    return scenario_from_dict(data, str(path), path)
 
 
-def _resolve_files(scenario, folder):
-    """Relative file paths in a scenario (a hull database, a controller FMU) are relative to the
-    scenario file's folder; one that exists only relative to the working directory is kept as given."""
-    def resolve(value):
-        p = Path(value)
-        if p.is_absolute() or not (folder / p).exists():
-            return value
-        return str((folder / p).resolve())
+def _resolve_files(data: dict, folder: Path):
+    """File paths written in a scenario file (a hull database, a controller FMU) are relative to that
+    file's folder (also through ``extends``); one that exists only relative to the working directory is
+    kept as given, as are paths from ``--set``."""
+    def resolve(section, key):
+        value = section.get(key) if isinstance(section, dict) else None
+        if isinstance(value, str) and Path(value).suffix and not Path(value).is_absolute() \
+                and (folder / value).exists():
+            section[key] = str((folder / value).resolve())
 
-    if Path(scenario.ship.hull).suffix:
-        scenario.ship.hull = resolve(scenario.ship.hull)
-    if scenario.controller.fmu is not None:
-        scenario.controller.fmu.path = resolve(scenario.controller.fmu.path)
+    ship, controller = data.get("ship"), data.get("controller")
+    resolve(ship, "hull")
+    resolve(controller.get("fmu") if isinstance(controller, dict) else None, "path")
 
 
 def scenario_from_dict(data: dict, source="scenario", path=None) -> Scenario:

@@ -58,7 +58,8 @@ def short(name, duration=120.0, **overrides):
 
 
 def test_a_hull_database_file_is_embedded_in_the_hull_fmu(tmp_path, monkeypatch):
-    """ship.hull given as a database file beside the scenario: the Hull FMU embeds the fit of that file.
+    """ship.hull given as a database file beside the scenario that names it (here the parent of the one
+    run): the Hull FMU embeds the fit of that file.
     With the committed database's excitation doubled, the bare hull's motions double exactly (a linear
     system; doubling is exact in floating point) while the incident wave is the same."""
     from flapfoil.models.hydrodynamic_database import default_database_path
@@ -71,10 +72,12 @@ def test_a_hull_database_file_is_embedded_in_the_hull_fmu(tmp_path, monkeypatch)
     folder = tmp_path / "project"
     folder.mkdir()
     raw.to_netcdf(folder / "doubled_hydrodynamics.nc")
-    (folder / "s.yaml").write_text(f"extends: {SCENARIOS / 'paper_ss5_10p6kn_no_wing.yaml'}\n"
-                                   "ship:\n  hull: doubled_hydrodynamics.nc\nsimulation:\n  duration: 300\n")
-    monkeypatch.chdir(tmp_path)  # the relative path is the scenario file's, not the working directory's
-    custom = load_scenario(folder / "s.yaml")
+    (folder / "ship.yaml").write_text(f"extends: {SCENARIOS / 'paper_ss5_10p6kn_no_wing.yaml'}\n"
+                                      "ship:\n  hull: doubled_hydrodynamics.nc\n")
+    (folder / "cases").mkdir()
+    (folder / "cases" / "s.yaml").write_text("extends: ../ship.yaml\nsimulation:\n  duration: 300\n")
+    monkeypatch.chdir(tmp_path)  # the relative path is that of the file that writes it, not the working directory's
+    custom = load_scenario(folder / "cases" / "s.yaml")
     assert custom.ship.hull == str(folder / "doubled_hydrodynamics.nc")
     base = load_scenario(SCENARIOS / "paper_ss5_10p6kn_no_wing.yaml", ["simulation.duration=300"])
     runs = {}
