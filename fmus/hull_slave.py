@@ -25,7 +25,7 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         self._init_support()
         d = self.declare
         d("hull_data_set", "parameter", "hull whose fitted model is used (embedded data sets: see resources/hulls)",
-          start="paper_ship", kind="string")
+          start=self._default_data_set(), kind="string")
         d("speed", "parameter", "ship forward speed U (must be one the hull data set was fitted at)", "m/s", 5.453111)
         self.declare_sea()
         d("initial_heave", "parameter", "heave at t = 0 (free decay)", "m", 0.0)
@@ -43,7 +43,16 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         self._hull = None
 
     def _data_sets(self):
-        return sorted(f[:-5] for f in os.listdir(os.path.join(self.resources, "hulls")) if f.endswith(".json"))
+        folder = os.path.join(self.resources or "", "hulls")
+        if not os.path.isdir(folder):
+            return []
+        return sorted(f[:-5] for f in os.listdir(folder) if f.endswith(".json"))
+
+    def _default_data_set(self):
+        # pythonfmu instantiates the slave with the build folder as resources when it writes the model
+        # description, and with the FMU's resources when it runs: the start value is the same in both
+        names = self._data_sets()
+        return "paper_ship" if not names or "paper_ship" in names else names[0]
 
     def exit_initialization_mode(self):
         try:

@@ -92,6 +92,13 @@ def test_a_hull_database_file_is_embedded_in_the_hull_fmu(tmp_path, monkeypatch)
     for v in ("heave", "pitch", "heave_acceleration"):
         np.testing.assert_allclose(c[f"hull.{v}"], 2.0 * b[f"hull.{v}"], rtol=1e-12, atol=0)
     np.testing.assert_array_equal(c["hull.wave_elevation"], b["hull.wave_elevation"])
+    # an FMU embedding only that hull starts with it selected (usable elsewhere without setting the parameter)
+    from fmpy import read_model_description
+
+    from flapfoil.orchestrator.fmu_cache import ensure_fmu
+
+    variables = {v.name: v for v in read_model_description(str(ensure_fmu("hull", (custom.ship.hull,))[0])).modelVariables}
+    assert variables["hull_data_set"].start == "doubled"
 
 
 def test_same_scenario_and_seed_give_identical_numbers():
