@@ -1,15 +1,23 @@
-"""The co-simulation master (fmpy): Hull -> PitchController -> Wing, forces back to the hull.
+"""The co-simulation master (fmpy): one master for any system of units and connections.
+
+The system (orchestrator/system.py) is data: units and connections.  The master
+derives the step order from the connections and the units' direct feedthrough,
+lays every unit's outputs side by side on one bus (the record's row), gathers
+each unit's inputs from it by index (summing several outputs into one input),
+and steps the units with a loop generated for the graph (:func:`_compile_loop`).
+The built-in ship template is hull -> controller -> wing, forces back to the hull.
 
 Coupling and its delay
 ----------------------
 Each macro step t -> t + h:
 
-* ``gauss-seidel`` (default): the hull steps with the wing force held from
-  t (zero-order hold); the controller then sees the hull at t + h and
-  commands theta(t + h); the wing sees both and returns the force at t + h,
-  which the hull holds over the next step.  The only lag is that hold: the
-  force acting over [t, t + h] is the one of t, an O(h) coupling error
-  (first order; the hull's own integration is exact).
+* ``gauss-seidel`` (default): units step in the derived order, each from the
+  bus as the units before it left it.  For the ship: the hull steps with the
+  wing force held from t (zero-order hold: it has no direct feedthrough, so it
+  goes first); the controller then sees the hull at t + h and commands
+  theta(t + h); the wing sees both and returns the force at t + h, which the
+  hull holds over the next step.  The only lag is that hold: an O(h) coupling
+  error (first order; the hull's own integration is exact).
 * ``jacobi``: all units step at once from the outputs at t (as libcosim's
   fixed-step algorithm does), so the controller and the wing also see the
   hull one step late: one extra step of lag, still O(h).
@@ -27,22 +35,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from fmpy import read_model_description
+from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
 
-
+from . import foreign
 from .scenario import Scenario, ScenarioError
+from .system import RECORDED, System, Unit, expand_connections, ship_system, step_order
 
 SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}
-
-HULL_OUT = ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration", "pitch_acceleration",
-            "wave_elevation")
-CONTROLLER_ROLES = ("heave", "pitch", "heave_velocity", "pitch_velocity", "speed", "wing_vertical_velocity")
-WING_IN = ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration", "pitch_acceleration", "theta")
-WING_OUT = ("heave_force", "pitch_moment", "thrust", "lift", "drag", "angle_of_attack", "inflow_angle",
-            "pivot_torque", "actuator_power", "wing_vertical_velocity", "wing_vertical_displacement",
-            "incident_vertical_velocity", "stalled")
-
 
 class CoSimulationError(RuntimeError):
     """A unit failed during the run: names the unit and the simulated time."""
@@ -264,16 +264,40 @@ class RunRecord:
     steps_done: int = 0
 
 
-class CoSimulation:
-    """Builds, connects and steps the units of one scenario."""
+@dataclass
+class UnitPlan:
+    """One unit of a system as the master runs it: its FMU, what it reads from the bus and writes to it."""
 
-    def __init__(self, scenario: Scenario, db, *, cache_root=None):
+    unit: Unit
+    fmu: Path
+    unzip: Path
+    interface: dict  # name in the system -> Variable
+    inputs: list  # connected inputs (names in the system)
+    sources: list  # per input: the bus indices summed into it, in connection order
+    outputs: list  # outputs on the bus (names in the system)
+    parameters: dict  # FMU variable name -> value
+    feedthrough: bool
+    cleanup: bool = False
+
+
+class CoSimulation:
+    """Builds, connects and steps the units of one scenario's system (the built-in ship template, or the
+    scenario's ``system:``)."""
+
+    def __init__(self, scenario: Scenario, db, *, cache_root=None, system=None):
         self.scenario = scenario
         self.db = db
         self.cache_root = cache_root
         self.length = float(db.dataset.attrs.get("length_m", 50.0))
         self.speed = float(db.speeds[np.argmin(np.abs(db.speeds - scenario.ship.speed))])
         self.x_r, self.z_r = db.rotation_centre
+        self._system = system
+
+    @property
+    def system(self) -> System:
+        if self._system is None:
+            self._system = scenario_system(self.scenario)
+        return self._system
 
     # --- parameters ----------------------------------------------------------
     def hull_parameters(self):
@@ -282,8 +306,9 @@ class CoSimulation:
         return {"hull_data_set": database_source(self.scenario.ship.hull)[0], "speed": self.speed,
                 **sea_parameters(self.scenario, self.length)}
 
-    def wing_parameters(self):
-        w = self.scenario.wing
+    def wing_parameters(self, wing=None):
+        """The Wing FMU's parameters for a wing section (the scenario's ``wing:`` by default)."""
+        w = wing or self.scenario.wing
         return {"span": w.span, "root_chord": w.root_chord, "tip_chord": w.tip_chord, "sweep_le_deg": w.sweep_deg,
                 "pivot_fraction": w.pivot_fraction, "x_position": w.x_position, "depth": w.depth,
                 "rotation_centre_x": self.x_r, "rotation_centre_z": self.z_r,
@@ -292,60 +317,130 @@ class CoSimulation:
                 "water_density": float(self.db.dataset.attrs.get("rho", 1025.0)), "speed": self.speed,
                 **sea_parameters(self.scenario, self.length)}
 
-    def controller_gains(self):
-        c = self.scenario.controller
+    def controller_gains(self, controller=None, wing=None):
+        c = controller or self.scenario.controller
         if c.gains is not None:
             return tuple(c.gains)
         from flapfoil.models.controllers import design_lqr_gains
         from flapfoil.models.coupled_frequency_domain import wing_linear_terms
 
-        wing = self.model_wing()
+        wing = self.model_wing(wing)
         we, A, B = self.db.radiation(self.speed)
         i = int(np.argmin(np.abs(we - 1.5)))  # design point near the heave-pitch resonance of encounter
         bw, cw, _ = wing_linear_terms(wing, 0.0, [1.0])
         return design_lqr_gains(self.db.mass_matrix() + A[i], B[i] + bw, self.db.restoring_matrix() + cw,
                                 wing.linear_gain(), wing.arm, self.speed, tuple(c.motion_weight), c.theta_weight)
 
-    def controller_parameters(self):
-        c = self.scenario.controller
+    def controller_parameters(self, controller=None, wing=None):
+        """The PitchController FMU's parameters for a controller section driving a wing section (the
+        scenario's by default); the ship's speed is the value of its ``speed`` input (a constant)."""
+        c = controller or self.scenario.controller
+        w = wing or self.scenario.wing
         params = {"law": {"paper": 0, "state_feedback": 1}[c.law], "feathering": c.feathering,
                   "theta_max": math.radians(c.theta_max_deg), "theta_rate_max": math.radians(c.theta_rate_max_deg),
-                  "wing_arm": self.scenario.wing.x_position - self.x_r}
+                  "wing_arm": w.x_position - self.x_r, "speed": self.speed}
         if c.law == "state_feedback":
-            params.update(zip(("k_heave", "k_pitch", "k_heave_rate", "k_pitch_rate"), self.controller_gains()))
+            params.update(zip(("k_heave", "k_pitch", "k_heave_rate", "k_pitch_rate"), self.controller_gains(c, w)))
         return params
 
-    def model_wing(self):
+    def model_wing(self, wing=None):
         from flapfoil.models.wing import FlappingWing, WingGeometry
 
-        w = self.scenario.wing
+        w = wing or self.scenario.wing
         return FlappingWing(WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction),
                             w.x_position, w.depth, self.speed, (self.x_r, self.z_r), w.lift_model, w.chi,
                             w.unsteady, w.include_thrust_moment, float(self.db.dataset.attrs.get("rho", 1025.0)))
 
-    # --- units -----------------------------------------------------------------
-    def _units(self, with_wing):
+    def wing_sections(self, system=None):
+        """{wing unit: its wing section} of the system's built-in wings."""
+        system = system or self.system
+        return {n: u.wing or self.scenario.wing for n, u in system.units.items() if u.kind == "wing"}
+
+    def unit_parameters(self, unit: Unit, system: System, interface):
+        """A unit's parameter values (names in the system): the scenario's for a built-in kind, then the
+        unit's own ``parameters``."""
+        if unit.kind == "hull":
+            params = self.hull_parameters()
+        elif unit.kind == "wing":
+            params = self.wing_parameters(unit.wing)
+        elif unit.kind == "controller":
+            driven = system.wing_of(unit.name)
+            wing = system.units[driven].wing if driven and system.units[driven].kind == "wing" else None
+            params = self.controller_parameters(unit.controller, wing)
+        else:
+            params = {}
+            speed = interface.get("speed")
+            if speed is not None and speed.causality == "input" and unit.acts_as == "controller":
+                params["speed"] = self.speed  # the constant speed a controller measures
+        params.update(unit.parameters)
+        return params
+
+    # --- the system as the master runs it --------------------------------------
+    def plan(self, system: System):
+        """Resolve a system: FMUs, interfaces, checked connections, the bus and its gather indices, the
+        step order.  Raises ScenarioError (naming the unit or the connection) before anything runs."""
         from .fmu_cache import ensure_fmu
 
-        units = {}
-        fmu, unz = ensure_fmu("hull", (self.scenario.ship.hull,), self.cache_root)
-        units["hull"] = FMUUnit("hull", fmu, unz, ("external_heave_force", "external_pitch_moment"), HULL_OUT)
-        if with_wing:
-            c = self.scenario.controller
-            if c.fmu is not None:
-                units["controller"] = self._foreign_controller(c.fmu)
+        plans = {}
+        for name, unit in system.units.items():
+            cleanup = False
+            if unit.kind == "fmu":
+                label = f"{system.source}: unit {name!r}: FMU {str(unit.fmu)!r}"
+                md = foreign.model_description(unit.fmu, label)
+                foreign.check_mapping(md, unit.variables, label)
+                fmu, unzip, cleanup = Path(unit.fmu), Path(extract(str(unit.fmu))), True
             else:
-                fmu, unz = ensure_fmu("controller", root=self.cache_root)
-                units["controller"] = FMUUnit("controller", fmu, unz, CONTROLLER_ROLES[:5], ("theta",))
-                units["controller"].roles = CONTROLLER_ROLES[:5]
-            fmu, unz = ensure_fmu("wing", root=self.cache_root)
-            units["wing"] = FMUUnit("wing", fmu, unz, WING_IN, WING_OUT)
+                fmu, unzip = ensure_fmu(unit.kind, (self.scenario.ship.hull,) if unit.kind == "hull" else
+                                        ("paper_ship",), self.cache_root)
+                md = _model_description(fmu)
+            interface = foreign.interface(md, unit.variables)
+            outputs = md.outputs
+            feedthrough = any(o.dependencies is None or any(d.causality == "input" for d in o.dependencies)
+                              for o in outputs)
+            plans[name] = UnitPlan(unit, fmu, unzip, interface, [], [], [], {}, feedthrough, cleanup)
+        interfaces = {n: p.interface for n, p in plans.items()}
+        connections = expand_connections(system, interfaces)
+        # the bus: every unit's recorded and connected outputs side by side, in declaration order
+        for name, p in plans.items():
+            recorded = RECORDED.get(p.unit.kind) or [n for n, v in p.interface.items()
+                                                     if v.causality == "output" and v.type == "Real"]
+            connected = [c.output for c in connections if c.source == name and c.output not in recorded]
+            p.outputs = list(recorded) + list(dict.fromkeys(connected))
+        offset, index = 0, {}
+        for name, p in plans.items():
+            for v in p.outputs:
+                index[(name, v)] = offset
+                offset += 1
+        for c in connections:
+            p = plans[c.target]
+            if c.input not in p.inputs:
+                p.inputs.append(c.input)
+                p.sources.append([])
+            p.sources[p.inputs.index(c.input)].append(index[(c.source, c.output)])
+        for name, p in plans.items():
+            values = self.unit_parameters(p.unit, system, p.interface)
+            connected = set(p.inputs)
+            for key, value in values.items():
+                v = p.interface.get(key)
+                if v is None or v.causality not in ("parameter", "input"):
+                    raise ScenarioError(f"{system.source}: unit {name!r}: no parameter {key!r} to set; expected "
+                                        f"one of {', '.join(n for n, x in p.interface.items() if x.causality == 'parameter')}")
+                if key in connected:
+                    raise ScenarioError(f"{system.source}: unit {name!r}: {key!r} is given a value and is "
+                                        "connected; expected one or the other")
+                p.parameters[v.name] = value
+        order = step_order(system, connections, {n: p.feedthrough for n, p in plans.items()})
+        return plans, connections, order
+
+    def _units(self, plans):
+        units = {}
+        for name, p in plans.items():
+            mapping = dict(p.unit.variables)
+            u = FMUUnit(name, p.fmu, p.unzip, p.inputs, p.outputs, role_names=mapping)
+            if p.cleanup:
+                u.cleanup_dir = p.unzip  # extracted for this run only
+            units[name] = u
         return units
-
-    def _foreign_controller(self, spec):
-        from .foreign import controller_unit
-
-        return controller_unit(spec, CONTROLLER_ROLES)
 
     # --- the run ------------------------------------------------------------------
     def run(self, with_wing=None, progress=False, duration=None, checkpoint=None, checkpoint_every=600.0,
@@ -353,141 +448,89 @@ class CoSimulation:
         """Step the units over the scenario's duration; returns a :class:`RunRecord` (never raises on a
         unit's failure: the record says ``failed`` and why).
 
+        with_wing=False runs the system without its wings and controllers (the bare hull in the same sea);
         checkpoint: a :class:`Checkpoint` saved every ``checkpoint_every`` simulated seconds;
         resume: a :class:`Checkpoint` to continue from (same scenario).
         """
         s = self.scenario.simulation
-        with_wing = self.scenario.wing.enabled if with_wing is None else with_wing
+        system = self.system
+        if with_wing is False:
+            system = system.without_wings()
         duration = s.duration if duration is None else duration
         h = s.step
         n = int(round(duration / h))
-        units = self._units(with_wing)
-        hull = units["hull"]
-        ctl, wing = units.get("controller"), units.get("wing")
-        names = ["hull." + v for v in HULL_OUT]
-        if with_wing:
-            names += ["controller.theta"] + ["wing." + v for v in WING_OUT]
-        # the bus: every unit's outputs side by side (the record's columns), then the constant speed;
-        # each unit's inputs are gathered from it by index, in one numpy call
+        plans, connections, order = self.plan(system)
+        units = self._units(plans)
+        names = [f"{name}.{v}" for name, p in plans.items() for v in p.outputs]
         nrec = len(names)
-        bus_c = (ctypes.c_double * (nrec + 1))()
-        bus = np.ctypeslib.as_array(bus_c)
-        bus[nrec] = self.speed
-        hull.bind_outputs(bus_c, 0)
-        if with_wing:
-            nh = len(HULL_OUT)
-            ctl.bind_outputs(bus_c, nh)
-            wing.bind_outputs(bus_c, nh + 1)
-            source = {"heave": 0, "pitch": 1, "heave_velocity": 2, "pitch_velocity": 3, "speed": nrec,
-                      "wing_vertical_velocity": nh + 1 + WING_OUT.index("wing_vertical_velocity")}
-            ctl_idx = np.array([source[r] for r in ctl.roles], dtype=np.intp)
-            wing_idx = np.array([HULL_OUT.index(v) for v in WING_IN[:6]] + [nh], dtype=np.intp)
-            hull_idx = np.array([nh + 1 + WING_OUT.index("heave_force"), nh + 1 + WING_OUT.index("pitch_moment")],
-                                dtype=np.intp)
-        data = np.empty((n + 1, len(names)))
+        bus_c = (ctypes.c_double * max(nrec, 1))()
+        bus = np.ctypeslib.as_array(bus_c)[:nrec]
+        offset = 0
+        for name, p in plans.items():  # each unit's getReal writes straight into its slice of the bus
+            units[name].bind_outputs(bus_c, offset)
+            for j, v in enumerate(p.outputs):  # until a unit is initialised, its outputs are its start values
+                start = p.interface[v].start
+                bus[offset + j] = float(start) if start not in (None, "") else 0.0
+            offset += len(p.outputs)
+        stepping = [units[name] for name in order.units]
+        gathers = [_Gather(units[name], plans[name]) for name in order.units]
+        data = np.empty((n + 1, nrec))
         record = RunRecord(time=np.arange(n + 1) * h)
         jacobi = s.algorithm == "jacobi"
         bar = _ProgressBar(duration, progress)
         t_wall = time.perf_counter()
         t = 0.0
-        current = "hull"
+        current = order.units[0]
         steps_done = 0
         try:
             for u in units.values():
                 current = u.name
                 u.instantiate()
-            current = "hull"
-            hull.set_parameters(self.hull_parameters())
-            hull.exit_initialization()
-            hull.pull()
-            if with_wing:
-                current = "controller"
-                if getattr(ctl, "foreign", False):
-                    ctl.set_parameters(ctl.fixed_parameters)
-                else:
-                    ctl.set_parameters(self.controller_parameters())
-                bus.take(ctl_idx, out=ctl.inputs)
-                ctl.push()
-                ctl.exit_initialization()
-                ctl.pull()
-                current = "wing"
-                wing.set_parameters(self.wing_parameters())
-                bus.take(wing_idx, out=wing.inputs)
-                wing.push()
-                wing.exit_initialization()
-                wing.pull()
-                bus.take(hull_idx, out=hull.inputs)
-            hull.push()
-            data[0] = bus[:nrec]
+            for u, g in zip(stepping, gathers):  # initialised in the step order, each from the outputs before it
+                current = u.name
+                u.set_parameters(plans[u.name].parameters)
+                g(bus)
+                u.push()
+                u.exit_initialization()
+                u.pull()
+            data[0] = bus
             checkpoint_steps = max(1, int(round(checkpoint_every / h))) if checkpoint is not None else 0
             start = 0
             if resume is not None:
+                current = "resume"
                 start = steps_done = resume.restore(units, data, names)
-                if with_wing:
-                    bus.take(hull_idx, out=hull.inputs)
-                hull.push()
-            # the loop's names bound once: it runs 216 000 times for the paper's 3 hours
-            hull_step, hull_pull, hull_push = hull.step, hull.pull, hull.push
-            if with_wing:
-                ctl_step, ctl_pull, ctl_push, ctl_in = ctl.step, ctl.pull, ctl.push, ctl.inputs
-                wing_step, wing_pull, wing_push, wing_in = wing.step, wing.pull, wing.push, wing.inputs
-                hull_in, take = hull.inputs, bus.take
-            gauss_seidel = with_wing and not jacobi
-            record_row, ones = bus[:nrec], np.ones(nrec + 1)
-            for k in range(start, n):
-                t = k * h
-                if gauss_seidel:
-                    current = "hull"
-                    hull_step(t, h)
-                    hull_pull()
-                    current = "controller"
-                    take(ctl_idx, out=ctl_in)
-                    ctl_push()
-                    ctl_step(t, h)
-                    ctl_pull()
-                    current = "wing"
-                    take(wing_idx, out=wing_in)
-                    wing_push()
-                    wing_step(t, h)
-                    wing_pull()
-                    take(hull_idx, out=hull_in)
-                    current = "hull"
-                    hull_push()
-                elif with_wing:  # Jacobi: every unit steps from the same outputs
-                    current = "hull"
-                    hull_step(t, h)
-                    current = "controller"
-                    ctl_step(t, h)
-                    current = "wing"
-                    wing_step(t, h)
-                    current = "hull"
-                    hull_pull()
-                    current = "controller"
-                    ctl_pull()
-                    current = "wing"
-                    wing_pull()
-                    take(ctl_idx, out=ctl_in)
-                    take(wing_idx, out=wing_in)
-                    current = "controller"
-                    ctl_push()
-                    current = "wing"
-                    wing_push()
-                    take(hull_idx, out=hull_in)
-                    current = "hull"
-                    hull_push()
-                else:
-                    current = "hull"
-                    hull_step(t, h)
-                    hull_pull()
-                data[k + 1] = record_row
-                steps_done = k + 1
-                if not math.isfinite(bus.dot(ones)):  # NaN or inf anywhere on the bus: find it and stop
-                    self._check_finite(data, k + 1, names, t + h)
-                if (k + 1) % 20 == 0:
-                    bar.update(t + h, time.perf_counter() - t_wall)
-                if checkpoint is not None and (k + 1) % checkpoint_steps == 0 and k + 1 < n:
-                    current = "checkpoint"
-                    checkpoint.save(units, data, k + 1, names)
+                bus[:] = data[start]
+            if jacobi:  # every unit steps from the outputs it was last given: give them the bus's
+                for u, g in zip(stepping, gathers):
+                    current = u.name
+                    g(bus)
+                    u.push()
+
+            def following(k):
+                nxt = (k // 20 + 1) * 20
+                return min(nxt, (k // checkpoint_steps + 1) * checkpoint_steps) if checkpoint_steps else nxt
+
+            def events(k, t_now):
+                """Progress (every 20 steps) and checkpoints after step k: returns the next step to stop at."""
+                if k % 20 == 0:
+                    bar.update(t_now, time.perf_counter() - t_wall)
+                if checkpoint_steps and k % checkpoint_steps == 0 and k < n:
+                    checkpoint.save(units, data, k, names)
+                return following(k)
+
+            def check_finite(k, t_now):
+                self._check_finite(data, k, names, t_now)
+
+            where = [order.units.index(current) if current in order.units else 0, start]
+            loop = _compile_loop(stepping, gathers, jacobi, bus, data, check_finite, events, where)
+            try:
+                loop(start, n, h, following(start))
+            except CoSimulationError:
+                raise
+            except Exception:
+                current = where[0] if isinstance(where[0], str) else stepping[where[0]].name
+                t, steps_done = where[1] * h, where[1]
+                raise
             self._check_finite(data, n, names, n * h)
             record.steps_done = n
         except ScenarioError:
@@ -512,6 +555,7 @@ class CoSimulation:
         m = record.steps_done + 1
         record.time = record.time[:m]
         record.columns = {name: data[:m, j].copy() for j, name in enumerate(names)}
+        self.last_order = order
         return record
 
     @staticmethod
@@ -523,11 +567,119 @@ class CoSimulation:
             raise CoSimulationError(unit, t, f"output {var!r} is not finite ({row[names.index(bad)]})")
 
 
+class _Gather:
+    """A unit's inputs from the bus: the first source of every input by one ``take``, then the further
+    sources of summed inputs added in connection order (no 0.0 is ever added: a single source is copied)."""
+
+    def __init__(self, unit, plan):
+        self.inputs = unit.inputs
+        self.first = np.array([s[0] for s in plan.sources], dtype=np.intp)
+        self.extra = []  # (positions, sources) of the m-th source, m = 2, 3, ...
+        level = 1
+        while True:
+            pos = [i for i, s in enumerate(plan.sources) if len(s) > level]
+            if not pos:
+                break
+            self.extra.append((np.array(pos, dtype=np.intp),
+                               np.array([plan.sources[i][level] for i in pos], dtype=np.intp)))
+            level += 1
+
+    def __call__(self, bus):
+        if self.first.size:
+            bus.take(self.first, out=self.inputs)
+            for pos, src in self.extra:
+                self.inputs[pos] += bus.take(src)
+
+
+def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where):
+    """The step loop for this graph, generated as Python source: each unit's calls straight to its FMU's C
+    functions with its preallocated buffers, in the derived order (what the hand-written loop did for
+    three units, for any graph).  ``where`` gets the unit index and the step when something raises."""
+    ns = {"take": bus.take, "row": bus, "data": data, "isfinite": math.isfinite, "ones": np.ones(bus.size),
+          "check_finite": check_finite, "events": events, "where": where}
+    gather, setr, step, getr = [], [], [], []
+    for j, (u, g) in enumerate(zip(units, gathers)):
+        ns.update({f"c{j}": u._c, f"set{j}": u._set_real, f"get{j}": u._get_real, f"do{j}": u._do_step,
+                   f"ivr{j}": u._in_vr, f"nin{j}": u._n_in, f"ival{j}": u._in_val, f"inp{j}": u.inputs,
+                   f"ovr{j}": u._out_vr, f"nout{j}": u._n_out, f"oval{j}": u._out_val,
+                   f"idx{j}": g.first, f"fail{j}": u._check})
+        lines = []
+        if g.first.size:
+            lines.append(f"take(idx{j}, out=inp{j})")
+            for m, (pos, src) in enumerate(g.extra):
+                ns[f"pos{j}_{m}"], ns[f"src{j}_{m}"] = pos, src
+                lines.append(f"inp{j}[pos{j}_{m}] += take(src{j}_{m})")
+        gather.append(lines)
+        setr.append([f"s = set{j}(c{j}, ivr{j}, nin{j}, ival{j})", f"if s > 1: fail{j}(s, 'fmi2SetReal')"]
+                    if u._n_in else [])
+        step.append([f"s = do{j}(c{j}, t, h, 1)", f"if s > 1: fail{j}(s, 'fmi2DoStep')"])
+        getr.append([f"s = get{j}(c{j}, ovr{j}, nout{j}, oval{j})", f"if s > 1: fail{j}(s, 'fmi2GetReal')"]
+                    if u._n_out else [])
+    body = []
+    if jacobi:  # every unit steps from the outputs of t; then all outputs, then all inputs
+        for j in range(len(units)):
+            body += [f"u = {j}"] + step[j]
+        for j in range(len(units)):
+            body += ([f"u = {j}"] + getr[j]) if getr[j] else []
+        for j in range(len(units)):
+            body += ([f"u = {j}"] + gather[j] + setr[j]) if setr[j] else []
+    else:  # Gauss-Seidel: each unit reads the bus as the units before it left it
+        for j in range(len(units)):
+            body += [f"u = {j}"] + gather[j] + setr[j] + step[j] + getr[j]
+    src = ["def loop(start, n, h, next_event):",
+           "    u = 0",
+           "    k = start",
+           "    rdot = row.dot",
+           "    try:",
+           "        for k in range(start, n):",
+           "            t = k * h"]
+    src += ["            " + line for line in body]
+    src += ["            data[k + 1] = row",
+            "            if not isfinite(rdot(ones)):  # NaN or inf anywhere on the bus: find it and stop",
+            "                check_finite(k + 1, t + h)",
+            "            if k + 1 == next_event:  # progress, checkpoints",
+            "                u = 'checkpoint'",
+            "                next_event = events(k + 1, t + h)",
+            "    except BaseException:",
+            "        where[0], where[1] = u, k",
+            "        raise"]
+    code = "\n".join(src)
+    exec(compile(code, "<flapfoil step loop>", "exec"), ns)
+    loop = ns["loop"]
+    loop.source = code
+    return loop
+
+
+def _model_description(fmu):
+    return read_model_description(str(fmu))
+
+
+def scenario_system(scenario: Scenario) -> System:
+    """The scenario's system: its ``system:`` section, or the built-in ship template."""
+    if scenario.system is None:
+        return ship_system(scenario)
+    return system_from_section(scenario)
+
+
+def system_from_section(scenario: Scenario, source="scenario") -> System:
+    sec = scenario.system
+    if sec.file is not None:
+        from .system_files import read_system_file
+
+        return read_system_file(sec.file)
+    units = {}
+    for name, u in sec.units.items():
+        kind = u.kind or "fmu"
+        units[name] = Unit(name, kind, fmu=u.fmu, parameters=dict(u.parameters), variables=dict(u.variables),
+                           role=u.role, wing=u.wing, controller=u.controller)
+    return System(units, list(sec.connections), source)
+
+
 class Checkpoint:
     """FMU states (serialised by the FMUs themselves) and the master's record, in one file, atomically.
 
-    Restoring sets each unit's FMU state after a normal initialisation, then the master's record
-    and the units' last outputs, so the run continues exactly where it stopped.
+    Restoring sets each unit's FMU state after a normal initialisation, then the master's record;
+    the bus (the units' last outputs) is the record's last row, so the run continues exactly where it stopped.
     """
 
     def __init__(self, path, scenario_digest):
@@ -578,12 +730,6 @@ class Checkpoint:
             for name, u in units.items():
                 blob = z[f"state_{name}"].tobytes()
                 u.slave.setFMUstate(u.slave.deSerializeFMUstate(blob))
-        row = data[k]
-        hull = units["hull"]
-        hull.outputs[:] = row[: hull.outputs.size]
-        if "controller" in units:
-            units["controller"].outputs[0] = row[hull.outputs.size]
-            units["wing"].outputs[:] = row[hull.outputs.size + 1:]
         return k
 
 

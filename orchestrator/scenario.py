@@ -132,6 +132,61 @@ class Simulation(_Section):
         return self
 
 
+class SystemUnit(_Section):
+    """One unit of a ``system:``: a built-in ``kind`` or an ``fmu`` file, with parameter values."""
+
+    kind: Optional[Literal["hull", "wing", "controller", "prescribed_motion"]] = Field(
+        default=None, description="built-in unit (its parameters come from the scenario's sections)")
+    fmu: Optional[str] = Field(default=None, description="an FMI 2.0 co-simulation FMU file instead of a kind")
+    role: Optional[Literal["hull", "wing", "controller"]] = Field(
+        default=None, description="what an FMU stands in for (the comparison run without the wing drops "
+                                  "wings and controllers)")
+    variables: dict[str, str] = Field(default_factory=dict,
+                                      description="FMU: name used in the system -> the FMU's own variable name")
+    parameters: dict[str, float | int | str | bool] = Field(default_factory=dict,
+                                                            description="FMU variable values (parameters, "
+                                                                        "or the value of an unconnected input)")
+    wing: Optional[Wing] = Field(default=None, description="kind wing: this wing's section (the scenario's "
+                                                           "wing section with these keys changed)")
+    controller: Optional[Controller] = Field(default=None, description="kind controller: this controller's "
+                                                                       "section (the scenario's, changed)")
+
+    @model_validator(mode="after")
+    def _kind_or_fmu(self):
+        if (self.kind is None) == (self.fmu is None):
+            raise ValueError("give a built-in kind (hull, wing, controller, prescribed_motion) or an fmu file, "
+                             "not both and not neither")
+        if self.wing is not None and self.kind != "wing":
+            raise ValueError("a 'wing' section belongs to a unit of kind wing")
+        if self.controller is not None and self.kind != "controller":
+            raise ValueError("a 'controller' section belongs to a unit of kind controller")
+        if self.kind is not None and (self.variables or self.role):
+            raise ValueError("'variables' and 'role' belong to an fmu unit")
+        if self.controller is not None and self.controller.fmu is not None:
+            raise ValueError("a built-in controller unit has no 'controller.fmu': give the unit an fmu instead")
+        return self
+
+
+class SystemSection(_Section):
+    """The system as data: units and the connections between them (several outputs into one input are
+    summed, as OSP's Sum function), or a system structure file (SSP, OSP) that describes them."""
+
+    units: dict[str, SystemUnit] = Field(default_factory=dict)
+    connections: list[str] = Field(default_factory=list,
+                                   description="'unit.output -> unit.input', or 'unit -> unit' for every output "
+                                               "named like an input")
+    file: Optional[str] = Field(default=None, description="an .ssp archive, a .ssd, or an OspSystemStructure.xml")
+
+    @model_validator(mode="after")
+    def _units_or_file(self):
+        if (self.file is None) == (not self.units):
+            raise ValueError("give units (and connections) or a system structure file, not both and not neither")
+        for name in self.units:
+            if not name.isidentifier():
+                raise ValueError(f"unit name {name!r}: expected letters, digits and underscores")
+        return self
+
+
 class Output(_Section):
     directory: Optional[str] = None
     plots: bool = True
@@ -146,6 +201,23 @@ class Scenario(_Section):
     controller: Controller = Field(default_factory=Controller)
     simulation: Simulation = Field(default_factory=Simulation)
     output: Output = Field(default_factory=Output)
+    system: Optional[SystemSection] = Field(default=None, description="units and connections; without it the "
+                                                                      "built-in ship template")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _unit_sections_from_the_scenario(cls, data):
+        """A unit's ``wing:`` / ``controller:`` changes the scenario's section of that name (written once)."""
+        system = data.get("system") if isinstance(data, dict) else None
+        units = system.get("units") if isinstance(system, dict) else None
+        if isinstance(units, dict):
+            for unit in units.values():
+                for key in ("wing", "controller"):
+                    if isinstance(unit, dict) and isinstance(unit.get(key), dict):
+                        base = data.get(key) if isinstance(data.get(key), dict) else {}
+                        base = {k: v for k, v in base.items() if k != "fmu"}
+                        unit[key] = _deep_merge(base, unit[key])
+        return data
 
     def digest(self) -> str:
         """Hash of what determines the numbers (not the name, description or output folder)."""
@@ -291,9 +363,13 @@ def _resolve_files(data: dict, folder: Path):
                 and (folder / value).exists():
             section[key] = str((folder / value).resolve())
 
-    ship, controller = data.get("ship"), data.get("controller")
+    ship, controller, system = data.get("ship"), data.get("controller"), data.get("system")
     resolve(ship, "hull")
     resolve(controller.get("fmu") if isinstance(controller, dict) else None, "path")
+    if isinstance(system, dict):
+        resolve(system, "file")
+        for unit in (system.get("units") or {}).values():
+            resolve(unit, "fmu")
 
 
 def scenario_from_dict(data: dict, source="scenario", path=None) -> Scenario:
@@ -302,6 +378,14 @@ def scenario_from_dict(data: dict, source="scenario", path=None) -> Scenario:
     except ValidationError as err:
         raise ScenarioError(_explain(err, source, path)) from None
     return scenario
+
+
+def wing_sections(scenario: Scenario):
+    """(key, wing section) of every built-in wing the scenario runs."""
+    if scenario.system is None:
+        return [("wing", scenario.wing)] if scenario.wing.enabled else []
+    return [(f"system.units.{name}.wing", unit.wing or scenario.wing)
+            for name, unit in scenario.system.units.items() if unit.kind == "wing"]
 
 
 def check_against_hull(scenario: Scenario, source="scenario"):
@@ -369,18 +453,17 @@ def check_against_hull(scenario: Scenario, source="scenario"):
             raise ScenarioError(
                 f"{source}: key 'simulation.step' = {scenario.simulation.step} s: expected at most a tenth of the "
                 f"shortest encounter period ({te:.3f} s), i.e. step <= {te / 10:.4f} s")
-    wing = scenario.wing
-    if wing.enabled:
+    for key, wing in wing_sections(scenario):
         if wing.tip_chord > wing.root_chord:
-            raise ScenarioError(f"{source}: key 'wing.tip_chord' = {wing.tip_chord}: expected <= wing.root_chord "
+            raise ScenarioError(f"{source}: key '{key}.tip_chord' = {wing.tip_chord}: expected <= {key}.root_chord "
                                 f"= {wing.root_chord}")
         if wing.depth <= T:
-            raise ScenarioError(f"{source}: key 'wing.depth' = {wing.depth} m: the wing would be above the keel "
+            raise ScenarioError(f"{source}: key '{key}.depth' = {wing.depth} m: the wing would be above the keel "
                                 f"(draught {T} m); expected depth > {T} m")
         if wing.depth > 0.5 * L:
-            raise ScenarioError(f"{source}: key 'wing.depth' = {wing.depth} m: deeper than half the ship length "
+            raise ScenarioError(f"{source}: key '{key}.depth' = {wing.depth} m: deeper than half the ship length "
                                 f"({0.5 * L} m) is not a bow wing; expected depth <= {0.5 * L} m")
         if abs(wing.x_position) > 0.75 * L:
-            raise ScenarioError(f"{source}: key 'wing.x_position' = {wing.x_position} m: expected within "
+            raise ScenarioError(f"{source}: key '{key}.x_position' = {wing.x_position} m: expected within "
                                 f"{0.75 * L} m of midship")
     return db

@@ -1,0 +1,234 @@
+"""The system as data: units, connections, and the step order derived from them.
+
+A system is units (an instance name; a built-in kind or an FMU file; parameter
+values) and connections (``unit.output -> unit.input``; several outputs into one
+input are summed, as OSP's Sum function).  This module knows nothing of hulls or
+wings beyond the names of the built-in kinds: the ship with its foil is one
+template of it (:func:`ship_system`), built from a scenario.
+
+Step order (Gauss-Seidel): a unit with direct feedthrough (its outputs at t + h
+depend on its inputs at t + h: wing, controller) steps after the units that feed
+it; a unit without (the hull: its outputs are states) depends on nobody within a
+step and goes first, stepping with its inputs held from t.  The order is a
+topological sort of the feedthrough dependencies, ties broken by the order the
+units are declared in; if a cycle is left (two feedthrough units feeding each
+other), the first remaining unit in declaration order steps with the inputs it
+takes from the cycle held from the previous step (:attr:`Order.held` names them).
+Jacobi: every unit steps from the outputs of t.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from .scenario import ScenarioError
+
+#: the built-in unit kinds and the FMU each one is (fmus/build.py UNITS)
+BUILT_IN_KINDS = ("hull", "wing", "controller", "prescribed_motion")
+
+#: outputs of the built-in kinds the master records (every one of them also reaches the results)
+RECORDED = {
+    "hull": ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration", "pitch_acceleration",
+             "wave_elevation"),
+    "controller": ("theta",),
+    "wing": ("heave_force", "pitch_moment", "thrust", "lift", "drag", "angle_of_attack", "inflow_angle",
+             "pivot_torque", "actuator_power", "wing_vertical_velocity", "wing_vertical_displacement",
+             "incident_vertical_velocity", "stalled"),
+    "prescribed_motion": ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration",
+                          "pitch_acceleration", "theta"),
+}
+
+HULL_MOTIONS = RECORDED["hull"][:6]
+#: what a controller may measure (the roles of a controller FMU the user brings)
+CONTROLLER_ROLES = ("heave", "pitch", "heave_velocity", "pitch_velocity", "speed", "wing_vertical_velocity")
+
+
+@dataclass(frozen=True)
+class Connection:
+    """An output of one unit into an input of another."""
+
+    source: str
+    output: str
+    target: str
+    input: str
+
+    def __str__(self):
+        return f"{self.source}.{self.output} -> {self.target}.{self.input}"
+
+
+@dataclass
+class Unit:
+    """One unit of a system: a built-in ``kind`` or an ``fmu`` file, its parameter values, and for an FMU
+    a mapping ``variables`` of names used in the system (roles) to the FMU's own variable names."""
+
+    name: str
+    kind: str  # one of BUILT_IN_KINDS, or "fmu"
+    fmu: str | None = None
+    parameters: dict = field(default_factory=dict)
+    variables: dict = field(default_factory=dict)
+    role: str | None = None  # what a foreign FMU stands in for (hull, wing, controller), if anything
+    wing: object = None  # the unit's own wing section (kind wing; a controller takes its wing's)
+    controller: object = None  # the unit's own controller section (kind controller)
+
+    @property
+    def acts_as(self):
+        return self.kind if self.kind != "fmu" else self.role
+
+
+@dataclass
+class System:
+    units: dict  # name -> Unit, in declaration order
+    connections: list  # Connection, in declaration order
+    source: str = "system"  # where it was written (for error messages)
+
+    def without_wings(self):
+        """The same system with its wings and controllers (built-in, or FMUs in those roles) left out:
+        the bare hull in the same sea, for the comparison run."""
+        gone = {n for n, u in self.units.items() if u.acts_as in ("wing", "controller")}
+        return System({n: u for n, u in self.units.items() if n not in gone},
+                      [c for c in self.connections if c.source not in gone and c.target not in gone], self.source)
+
+    def wing_of(self, controller):
+        """The wing unit a controller's theta drives (None if it drives none)."""
+        for c in self.connections:
+            if c.source == controller and self.units[c.target].acts_as == "wing":
+                return c.target
+        return None
+
+
+_ENDPOINT = r"([A-Za-z_][\w]*)(?:\.([A-Za-z_][\w.\[\]]*))?"
+_CONNECTION = re.compile(rf"^\s*{_ENDPOINT}\s*(?:->|→)\s*{_ENDPOINT}\s*$")
+
+
+def parse_connection(text, where):
+    """``'a.x -> b.y'`` -> (a, x, b, y); ``'a -> b'`` (every output of a named as an input of b) -> (a, None, b, None)."""
+    m = _CONNECTION.match(str(text))
+    if m is None:
+        raise ScenarioError(f"{where}: connection {text!r}: expected 'unit.output -> unit.input' "
+                            "(or 'unit -> unit' for every output named like an input)")
+    a, va, b, vb = m.groups()
+    if (va is None) != (vb is None):
+        raise ScenarioError(f"{where}: connection {text!r}: name a variable at both ends or at neither")
+    return a, va, b, vb
+
+
+@dataclass
+class Variable:
+    """What the master needs to know of a unit's variable (from its model description)."""
+
+    name: str  # the FMU's own name
+    causality: str
+    type: str
+    unit: str | None
+    start: object = None
+
+
+def expand_connections(system: System, interfaces: dict):
+    """Check every connection against the units' interfaces ({unit: {role name: Variable}}) and expand the
+    ``a -> b`` shorthand.  Errors name the connection and what was expected."""
+    out = []
+    for text in system.connections:
+        where = f"{system.source}: key 'system.connections'"
+        a, va, b, vb = parse_connection(text, where) if isinstance(text, str) else \
+            (text.source, text.output, text.target, text.input)
+        shown = text if isinstance(text, str) else str(text)
+        for name in (a, b):
+            if name not in system.units:
+                raise ScenarioError(f"{where}: connection {shown!r}: no unit {name!r}; expected one of "
+                                    f"{', '.join(system.units)}")
+        if a == b:
+            raise ScenarioError(f"{where}: connection {shown!r}: a unit connected to itself")
+        if va is None:
+            pairs = [(n, n) for n, v in interfaces[a].items() if v.causality == "output"
+                     and n in interfaces[b] and interfaces[b][n].causality == "input"]
+            if not pairs:
+                raise ScenarioError(f"{where}: connection {shown!r}: no output of {a!r} is named like an input "
+                                    f"of {b!r}; expected at least one")
+        else:
+            pairs = [(va, vb)]
+        for x, y in pairs:
+            out.append(check_connection(Connection(a, x, b, y), interfaces, where))
+    seen = set()
+    for c in out:
+        if (c.source, c.output, c.target, c.input) in seen:
+            raise ScenarioError(f"{system.source}: key 'system.connections': connection '{c}' is given twice")
+        seen.add((c.source, c.output, c.target, c.input))
+    return out
+
+
+def check_connection(c: Connection, interfaces, where):
+    def variable(unit, name, causality):
+        v = interfaces[unit].get(name)
+        if v is None:
+            names = sorted(n for n, x in interfaces[unit].items() if x.causality == causality)
+            raise ScenarioError(f"{where}: connection '{c}': unit {unit!r} has no variable {name!r}; expected "
+                                f"one of its {causality}s: {', '.join(names)}")
+        if v.causality != causality:
+            raise ScenarioError(f"{where}: connection '{c}': {unit}.{name} is an {v.causality}; expected an "
+                                f"{causality} ({'output -> input' })")
+        if v.type != "Real":
+            raise ScenarioError(f"{where}: connection '{c}': {unit}.{name} is {v.type}; expected Real")
+        return v
+
+    out, inp = variable(c.source, c.output, "output"), variable(c.target, c.input, "input")
+    if out.unit and inp.unit and out.unit != inp.unit:
+        raise ScenarioError(f"{where}: connection '{c}': unit mismatch, {c.source}.{c.output} is in "
+                            f"{out.unit!r} and {c.target}.{c.input} in {inp.unit!r}; expected the same unit")
+    return c
+
+
+@dataclass
+class Order:
+    units: list  # unit names in Gauss-Seidel order
+    held: list  # connections whose values a unit takes from the previous step (cycles broken)
+
+
+def step_order(system: System, connections, feedthrough: dict) -> Order:
+    """Gauss-Seidel order from the connections and each unit's direct feedthrough (see the module's doc)."""
+    names = list(system.units)
+    needs = {n: set() for n in names}  # unit -> units it must step after
+    for c in connections:
+        if feedthrough[c.target]:
+            needs[c.target].add(c.source)
+    order, held = [], []
+    remaining = list(names)
+    while remaining:
+        ready = [n for n in remaining if not (needs[n] & set(remaining))]
+        if ready:
+            pick = ready[0]
+        else:  # a cycle of feedthrough units: the first declared holds its inputs from the cycle
+            pick = remaining[0]
+            held += [c for c in connections if c.target == pick and c.source in remaining]
+        order.append(pick)
+        remaining.remove(pick)
+    # inputs from units later in the order are held too (the hull's forces, today)
+    position = {n: i for i, n in enumerate(order)}
+    held += [c for c in connections if position[c.source] > position[c.target] and c not in held]
+    return Order(order, held)
+
+
+def ship_system(scenario, source="scenario") -> System:
+    """The built-in template: hull -> controller -> wing, the wing's forces back to the hull (or the bare
+    hull when the wing is off).  A controller FMU (``controller.fmu``) takes the controller's place."""
+    units = {"hull": Unit("hull", "hull")}
+    conns = []
+    if not scenario.wing.enabled:
+        return System(units, conns, source)
+    fmu = scenario.controller.fmu
+    if fmu is None:
+        units["controller"] = Unit("controller", "controller")
+        measured = CONTROLLER_ROLES[:4]  # the speed is a constant: a parameter (the input's value)
+    else:
+        from .foreign import controller_inputs
+
+        units["controller"] = Unit("controller", "fmu", fmu=fmu.path, parameters=dict(fmu.parameters),
+                                   variables=dict(fmu.variables), role="controller")
+        measured = [r for r in controller_inputs(fmu) if r != "speed"]
+    units["wing"] = Unit("wing", "wing")
+    conns += [Connection("wing" if r == "wing_vertical_velocity" else "hull", r, "controller", r) for r in measured]
+    conns += [Connection("hull", v, "wing", v) for v in HULL_MOTIONS]
+    conns += [Connection("controller", "theta", "wing", "theta"),
+              Connection("wing", "heave_force", "hull", "external_heave_force"),
+              Connection("wing", "pitch_moment", "hull", "external_pitch_moment")]
+    return System(units, conns, source)
