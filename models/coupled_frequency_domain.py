@@ -47,13 +47,24 @@ def incident_vertical_velocity(wing: FlappingWing, omega):
     return 1j * omega * np.exp(-k * wing.depth) * np.exp(1j * k * wing.x_position)
 
 
-def coupled_raos(db: HydrodynamicDatabase, wing: FlappingWing, feathering, omega=None) -> xr.Dataset:
-    """Hull RAOs with the wing, and the wing's linear transfer functions, per unit wave amplitude."""
+def coupled_raos(db: HydrodynamicDatabase, wing, feathering, omega=None) -> xr.Dataset:
+    """Hull RAOs with the wing, and the wing's linear transfer functions, per unit wave amplitude.
+
+    ``wing`` may be a list of wings (``feathering`` one value or one per wing): their damping,
+    stiffness and excitation add up in the hull's equation (no interference between the wings); the
+    dataset then carries the hull's RAOs only, and :func:`with_wing_transfer_functions` gives each wing's.
+    """
     omega = db.omega if omega is None else np.asarray(omega, dtype=float)
-    damping, stiffness, excitation = wing_linear_terms(wing, feathering, omega)
-    ds = response_amplitude_operators(db, wing.speed, omega, extra_damping=damping, extra_stiffness=stiffness,
+    wings = list(wing) if isinstance(wing, (list, tuple)) else [wing]
+    fs = list(feathering) if isinstance(feathering, (list, tuple)) else [feathering] * len(wings)
+    terms = [wing_linear_terms(w, f, omega) for w, f in zip(wings, fs)]
+    damping, stiffness, excitation = (sum(t[i] for t in terms[1:]) + terms[0][i] if len(terms) > 1 else terms[0][i]
+                                      for i in range(3))
+    ds = response_amplitude_operators(db, wings[0].speed, omega, extra_damping=damping, extra_stiffness=stiffness,
                                       extra_excitation=excitation)
-    return with_wing_transfer_functions(ds, wing, feathering)
+    if len(wings) > 1:
+        return ds
+    return with_wing_transfer_functions(ds, wings[0], fs[0])
 
 
 def with_wing_transfer_functions(ds: xr.Dataset, wing: FlappingWing, feathering):

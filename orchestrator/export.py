@@ -15,7 +15,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from .master import CONTROLLER_ROLES, HULL_OUT, WING_IN, CoSimulation
+from .master import CoSimulation
 from .scenario import Scenario, ScenarioError, check_against_hull
 
 OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
@@ -23,6 +23,8 @@ OSP_MD_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.0"
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+#: the system-level parameter set inside an exported .ssp
+PARAMETERS_SSV = "resources/parameters.ssv"
 
 #: FMI unit name -> OSP BaseUnit exponents (FMI style)
 OSP_UNITS = {"N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "m": {"m": 1},
@@ -58,28 +60,24 @@ OSP_GROUPS = {
 
 
 def system_of(scenario: Scenario, source="scenario"):
-    """(units: {instance: (model name, fmu path, parameters)}, connections: [(from, var, to, var)], step)."""
-    from .fmu_cache import ensure_fmu
-
-    if not scenario.wing.enabled:
-        raise ScenarioError(f"{source}: the export couples hull, controller and wing; key 'wing.enabled' is false")
-    if scenario.controller.fmu is not None:
-        raise ScenarioError(f"{source}: key 'controller.fmu': export a built-in controller (the foreign FMU's own "
-                            "interface is not described here)")
+    """(units: {instance: (model name, fmu path, parameters)}, connections: [(from, var, to, var)], step),
+    with the FMUs' own variable names: the system the master runs (the template or ``system:``), resolved
+    by :meth:`CoSimulation.plan` (so its checks and parameter values are the master's)."""
     db = check_against_hull(scenario, source)
     sim = CoSimulation(scenario, db)
-    controller_params = dict(sim.controller_parameters())
-    controller_params["speed"] = sim.speed  # a constant input of the controller: set as its initial value
-    units = {"hull": ("Hull", ensure_fmu("hull", (scenario.ship.hull,))[0], sim.hull_parameters()),
-             "controller": ("PitchController", ensure_fmu("controller")[0], controller_params),
-             "wing": ("Wing", ensure_fmu("wing")[0], sim.wing_parameters())}
-    connections = [("hull", v, "controller", v) for v in CONTROLLER_ROLES[:4]]
-    connections += [("hull", v, "wing", v) for v in WING_IN[:6]]
-    connections += [("controller", "theta", "wing", "theta"),
-                    ("wing", "heave_force", "hull", "external_heave_force"),
-                    ("wing", "pitch_moment", "hull", "external_pitch_moment")]
-    assert all(v in HULL_OUT for f, v, _, _ in connections if f == "hull")
-    return units, connections, scenario.simulation.step
+    if sim.system.units.keys() == {"hull"}:
+        raise ScenarioError(f"{source}: the export couples hull, controller and wing; key 'wing.enabled' is false")
+    plans, connections, _ = sim.plan(sim.system)
+    units = {}
+    for name, p in plans.items():
+        model = read_model_description(str(p.fmu)).coSimulation.modelIdentifier
+        units[name] = (model, p.fmu, p.parameters)
+
+    def fmu_name(unit, var):
+        return plans[unit].interface[var].name
+
+    conns = [(c.source, fmu_name(c.source, c.output), c.target, fmu_name(c.target, c.input)) for c in connections]
+    return units, conns, scenario.simulation.step
 
 
 def _typed_value(md_vars, name, value):
@@ -103,16 +101,20 @@ def export_osp(scenario: Scenario, out_dir, source="scenario"):
     ET.SubElement(root, f"{{{OSP_NS}}}BaseStepSize").text = repr(step)
     ET.SubElement(root, f"{{{OSP_NS}}}Algorithm").text = "fixedStep"
     sims = ET.SubElement(root, f"{{{OSP_NS}}}Simulators")
+    written = set()
     for instance, (model, fmu, params) in units.items():
-        shutil.copy2(fmu, out / f"{model}.fmu")
         md_vars = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+        if model not in written:
+            shutil.copy2(fmu, out / f"{model}.fmu")
+            if model in OSP_GROUPS:
+                _write_osp_model_description(out / f"{model}_OspModelDescription.xml", model, md_vars)
+            written.add(model)
         s = ET.SubElement(sims, f"{{{OSP_NS}}}Simulator", name=instance, source=f"{model}.fmu")
         init = ET.SubElement(s, f"{{{OSP_NS}}}InitialValues")
         for key, value in params.items():
             kind, text = _typed_value(md_vars, key, value)
             iv = ET.SubElement(init, f"{{{OSP_NS}}}InitialValue", variable=key)
             ET.SubElement(iv, f"{{{OSP_NS}}}{kind}", value=text)
-        _write_osp_model_description(out / f"{model}_OspModelDescription.xml", model, md_vars)
     conns = ET.SubElement(root, f"{{{OSP_NS}}}Connections")
     for a, va, b, vb in connections:
         c = ET.SubElement(conns, f"{{{OSP_NS}}}VariableConnection")
@@ -156,13 +158,21 @@ def _write_osp_model_description(path, model, md_vars):
 
 def export_ssp(scenario: Scenario, path, source="scenario"):
     """Write an SSP 1.0 archive: SystemStructure.ssd (components, connectors, connections, parameter
-    values inline) and the FMUs under resources/."""
+    values inline per component) and the FMUs under resources/, with the same values once more as a
+    system-level parameter set (resources/parameters.ssv, names ``unit.variable``): the form fmpy's
+    ``simulate_ssp(parameter_set=...)`` applies.  Only connected inputs are connectors: a runner that sets
+    every input connector each step (fmpy does, to 0 when unconnected) leaves the others at their values."""
     units, connections, step = system_of(scenario, source)
+    connected = {(b, vb) for _, _, b, vb in connections}
     path = Path(path)
     for ns, prefix in ((SSD_NS, "ssd"), (SSC_NS, "ssc"), (SSV_NS, "ssv")):
         ET.register_namespace(prefix, ns)
     root = ET.Element(f"{{{SSD_NS}}}SystemStructureDescription", version="1.0", name=scenario.name)
     system = ET.SubElement(root, f"{{{SSD_NS}}}System", name="flapfoil")
+    ET.SubElement(ET.SubElement(system, f"{{{SSD_NS}}}ParameterBindings"), f"{{{SSD_NS}}}ParameterBinding",
+                  source=PARAMETERS_SSV)
+    system_set = ET.Element(f"{{{SSV_NS}}}ParameterSet", version="1.0", name="flapfoil_parameters")
+    system_list = ET.SubElement(system_set, f"{{{SSV_NS}}}Parameters")
     elements = ET.SubElement(system, f"{{{SSD_NS}}}Elements")
     files = {}
     for instance, (model, fmu, params) in units.items():
@@ -172,9 +182,8 @@ def export_ssp(scenario: Scenario, path, source="scenario"):
                              type="application/x-fmu-sharedlibrary")
         connectors = ET.SubElement(comp, f"{{{SSD_NS}}}Connectors")
         for v in md.modelVariables:
-            if v.causality in ("input", "output", "parameter"):
-                kind = {"parameter": "parameter"}.get(v.causality, v.causality)
-                c = ET.SubElement(connectors, f"{{{SSD_NS}}}Connector", name=v.name, kind=kind)
+            if v.causality in ("output", "parameter") or (v.causality == "input" and (instance, v.name) in connected):
+                c = ET.SubElement(connectors, f"{{{SSD_NS}}}Connector", name=v.name, kind=v.causality)
                 ET.SubElement(c, f"{{{SSC_NS}}}{v.type}")
         bindings = ET.SubElement(comp, f"{{{SSD_NS}}}ParameterBindings")
         binding = ET.SubElement(bindings, f"{{{SSD_NS}}}ParameterBinding")
@@ -185,6 +194,9 @@ def export_ssp(scenario: Scenario, path, source="scenario"):
             kind, text = _typed_value(md_vars, key, value)
             p = ET.SubElement(plist, f"{{{SSV_NS}}}Parameter", name=key)
             ET.SubElement(p, f"{{{SSV_NS}}}{kind}", value=text)
+            if kind != "String":  # fmpy's simulate_ssp sets Real, Integer and Boolean only
+                p = ET.SubElement(system_list, f"{{{SSV_NS}}}Parameter", name=f"{instance}.{key}")
+                ET.SubElement(p, f"{{{SSV_NS}}}{kind}", value=text)
         files[f"resources/{model}.fmu"] = fmu
     conns = ET.SubElement(system, f"{{{SSD_NS}}}Connections")
     for a, va, b, vb in connections:
@@ -198,6 +210,8 @@ def export_ssp(scenario: Scenario, path, source="scenario"):
     tmp = path.with_suffix(".ssp.tmp")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("SystemStructure.ssd", ET.tostring(root, encoding="utf-8", xml_declaration=True))
+        ET.indent(system_set)
+        z.writestr(PARAMETERS_SSV, ET.tostring(system_set, encoding="utf-8", xml_declaration=True))
         for arc, src in files.items():
             z.write(src, arcname=arc)
     tmp.replace(path)
@@ -212,7 +226,7 @@ def read_ssp(path):
     comps = {}
     for comp in root.iterfind(".//ssd:Component", ns):
         params = {}
-        for p in comp.iterfind(".//ssv:Parameter", ns):
+        for p in comp.iterfind("ssd:ParameterBindings//ssv:Parameter", ns):
             (child,) = list(p)
             tag = child.tag.split("}")[1]
             text = child.get("value")

@@ -356,7 +356,7 @@ class CoSimulation:
         system = system or self.system
         return {n: u.wing or self.scenario.wing for n, u in system.units.items() if u.kind == "wing"}
 
-    def unit_parameters(self, unit: Unit, system: System, interface):
+    def unit_parameters(self, unit: Unit, system: System, interface, connections):
         """A unit's parameter values (names in the system): the scenario's for a built-in kind, then the
         unit's own ``parameters``."""
         if unit.kind == "hull":
@@ -364,7 +364,7 @@ class CoSimulation:
         elif unit.kind == "wing":
             params = self.wing_parameters(unit.wing)
         elif unit.kind == "controller":
-            driven = system.wing_of(unit.name)
+            driven = system.wing_of(unit.name, connections)
             wing = system.units[driven].wing if driven and system.units[driven].kind == "wing" else None
             params = self.controller_parameters(unit.controller, wing)
         else:
@@ -418,7 +418,7 @@ class CoSimulation:
                 p.sources.append([])
             p.sources[p.inputs.index(c.input)].append(index[(c.source, c.output)])
         for name, p in plans.items():
-            values = self.unit_parameters(p.unit, system, p.interface)
+            values = self.unit_parameters(p.unit, system, p.interface, connections)
             connected = set(p.inputs)
             for key, value in values.items():
                 v = p.interface.get(key)

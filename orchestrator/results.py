@@ -36,14 +36,41 @@ UNITS = {
 }
 
 
+#: quantities that add up over several units (the system's total under the plain name)
+ADDITIVE = ("heave_force", "pitch_moment", "thrust", "lift", "drag", "pivot_torque", "actuator_power")
+
+
+def by_variable(columns):
+    """{name: (values, unit)} of a record's ``unit.variable`` columns.  A variable only one unit records
+    keeps its name; one several units record (two wings) is also kept per unit as ``variable_unit``,
+    and its plain name is the sum over the units for the additive quantities (forces, moments, power),
+    the first unit's values for the others."""
+    groups = {}
+    for key, values in columns.items():
+        unit, var = key.split(".", 1)
+        groups.setdefault(var, []).append((unit, values))
+    out = {}
+    for var, items in groups.items():
+        if len(items) > 1 and var in ADDITIVE:
+            total = items[0][1]
+            for _, values in items[1:]:
+                total = total + values
+            out[var] = (total, "+".join(u for u, _ in items))
+        else:
+            out[var] = (items[0][1], items[0][0])
+        if len(items) > 1:
+            out.update({f"{var}_{unit}": (values, unit) for unit, values in items})
+    return out
+
+
 def record_to_dataset(record, scenario, stride=1, bare=None):
     """xarray Dataset of a run (every ``stride``-th step), units and long names on every variable."""
     sl = slice(None, None, stride)
     data = {}
-    for key, values in record.columns.items():
-        var = key.split(".", 1)[1]
+    for name, (values, source) in by_variable(record.columns).items():
+        var = name[: -len(source) - 1] if name.endswith("_" + source) else name
         unit, long_name = UNITS.get(var, ("", var))
-        data[var] = ("time", values[sl], {"units": unit, "long_name": long_name, "unit": key.split(".")[0]})
+        data[name] = ("time", values[sl], {"units": unit, "long_name": long_name, "unit": source})
     if bare is not None:
         for var in ("heave", "pitch", "heave_velocity", "pitch_velocity"):
             key = "hull." + var
@@ -65,7 +92,8 @@ def summarise(record, scenario, wing_arm=None, bare=None):
     """summary.json content: statistics over t >= ramp, wall time, real-time factor."""
     t = record.time
     keep = t >= scenario.sea.ramp
-    c = {k.split(".", 1)[1]: v[keep] for k, v in record.columns.items()}
+    c = {k: v[keep] for k, (v, _) in by_variable(record.columns).items()}
+    wings = [k.split(".", 1)[0] for k in record.columns if k.endswith(".thrust")]
     s = {"scenario": scenario.name, "scenario_digest": scenario.digest(), "status": "failed" if record.failed else "ok",
          "simulated_time_s": float(t[-1]) if t.size else 0.0, "wall_time_s": record.wall_time,
          "realtime_factor": float(t[-1] / record.wall_time) if record.wall_time > 0 and t.size else None,
@@ -78,16 +106,15 @@ def summarise(record, scenario, wing_arm=None, bare=None):
         s["pitch_significant_rad"] = 4 * float(np.std(c["pitch"]))
         s["pitch_significant_deg"] = math.degrees(s["pitch_significant_rad"])
         s["mean_pitch_rad"] = float(np.mean(c["pitch"]))
-        if "thrust" in c:
+        if len(wings) == 1:
+            s.update(_wing_statistics(c, scenario))
+        elif wings:  # the system's total thrust and power; each wing's statistics under "wings"
             th = c["thrust"]
             s.update({"mean_thrust_N": float(np.mean(th)), "mean_thrust_kp": float(np.mean(th) / KILOPOND),
                       "thrust_std_N": float(np.std(th)), "thrust_max_N": float(np.max(th)),
-                      "alpha_rms_rad": float(np.sqrt(np.mean(c["angle_of_attack"] ** 2))),
-                      "stall_time_fraction": float(np.mean(c["stalled"] > 0.5)),
-                      "alpha_beyond_naca0012_stall_fraction": float(np.mean(
-                          np.abs(c["angle_of_attack"]) > _naca0012_stall_angle(scenario))),
-                      "mean_actuator_power_W": float(np.mean(c["actuator_power"])),
-                      "wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))})
+                      "mean_actuator_power_W": float(np.mean(c["actuator_power"]))})
+            s["wings"] = {w: _wing_statistics({k.split(".", 1)[1]: v[keep] for k, v in record.columns.items()
+                                               if k.startswith(w + ".")}, scenario) for w in wings}
         if bare is not None:
             b = {k.split(".", 1)[1]: v[: t.size][keep] for k, v in bare.columns.items()}
             s["heave_significant_without_wing_m"] = 4 * float(np.std(b["heave"]))
@@ -95,6 +122,18 @@ def summarise(record, scenario, wing_arm=None, bare=None):
             if wing_arm is not None:
                 s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
     return s
+
+
+def _wing_statistics(c, scenario):
+    th = c["thrust"]
+    return {"mean_thrust_N": float(np.mean(th)), "mean_thrust_kp": float(np.mean(th) / KILOPOND),
+            "thrust_std_N": float(np.std(th)), "thrust_max_N": float(np.max(th)),
+            "alpha_rms_rad": float(np.sqrt(np.mean(c["angle_of_attack"] ** 2))),
+            "stall_time_fraction": float(np.mean(c["stalled"] > 0.5)),
+            "alpha_beyond_naca0012_stall_fraction": float(np.mean(
+                np.abs(c["angle_of_attack"]) > _naca0012_stall_angle(scenario))),
+            "mean_actuator_power_W": float(np.mean(c["actuator_power"])),
+            "wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))}
 
 
 def _naca0012_stall_angle(scenario):

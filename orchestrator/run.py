@@ -32,12 +32,14 @@ def run_scenario(scenario: Scenario, out_dir=None, progress=False, source="scena
     record = sim.run(progress=progress, checkpoint=checkpoint if checkpoint_every else None,
                      checkpoint_every=checkpoint_every or 600.0, resume=checkpoint if resume else None)
     bare = None
-    arm = scenario.wing.x_position - sim.x_r
-    if scenario.wing.enabled and scenario.simulation.compare_without_wing and not record.failed:
+    has_wing = any(u.acts_as == "wing" for u in sim.system.units.values())
+    sections = list(sim.wing_sections().values())
+    arm = sections[0].x_position - sim.x_r if sections else None  # the (first) wing's arm, for the plots
+    if has_wing and scenario.simulation.compare_without_wing and not record.failed:
         bare = sim.run(with_wing=False, progress=False, duration=record.time[-1])
     stride = int(round(scenario.simulation.output_interval / scenario.simulation.step))
     dataset = record_to_dataset(record, scenario, stride, bare)
-    summary = summarise(record, scenario, arm if scenario.wing.enabled else None, bare)
+    summary = summarise(record, scenario, arm if has_wing else None, bare)
     if write:
         write_results(out, dataset, summary, plots=scenario.output.plots, wing_arm=arm)
         if not record.failed and checkpoint.exists():

@@ -89,9 +89,9 @@ class System:
         return System({n: u for n, u in self.units.items() if n not in gone},
                       [c for c in self.connections if c.source not in gone and c.target not in gone], self.source)
 
-    def wing_of(self, controller):
-        """The wing unit a controller's theta drives (None if it drives none)."""
-        for c in self.connections:
+    def wing_of(self, controller, connections):
+        """The wing unit a controller drives (None if it drives none), from the checked connections."""
+        for c in connections:
             if c.source == controller and self.units[c.target].acts_as == "wing":
                 return c.target
         return None
