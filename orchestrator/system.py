@@ -197,8 +197,8 @@ def step_order(system: System, connections, feedthrough: dict) -> Order:
         ready = [n for n in remaining if not (needs[n] & set(remaining))]
         if ready:
             pick = ready[0]
-        else:  # a cycle of feedthrough units: the first declared holds its inputs from the cycle
-            pick = remaining[0]
+        else:  # a cycle of feedthrough units: the first declared unit on it holds its inputs from the cycle
+            pick = next(n for n in remaining if _on_cycle(n, needs, set(remaining)))
             held += [c for c in connections if c.target == pick and c.source in remaining]
         order.append(pick)
         remaining.remove(pick)
@@ -206,6 +206,18 @@ def step_order(system: System, connections, feedthrough: dict) -> Order:
     position = {n: i for i, n in enumerate(order)}
     held += [c for c in connections if position[c.source] > position[c.target] and c not in held]
     return Order(order, held)
+
+
+def _on_cycle(unit, needs, within):
+    seen, stack = set(), [m for m in needs[unit] if m in within]
+    while stack:
+        m = stack.pop()
+        if m == unit:
+            return True
+        if m not in seen:
+            seen.add(m)
+            stack += [x for x in needs[m] if x in within]
+    return False
 
 
 def ship_system(scenario, source="scenario") -> System:

@@ -1,0 +1,158 @@
+"""The system as data: today's numbers through the generic master, the order it derives, two foils against
+the frequency-domain reference, bad connections, systems read from SSP and OSP files."""
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flapfoil.orchestrator.cli import main
+from flapfoil.orchestrator.master import CoSimulation, sea_components
+from flapfoil.orchestrator.scenario import ScenarioError, check_against_hull, load_scenario
+from flapfoil.orchestrator.system import Connection, System, Unit, step_order
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+BASELINES = ROOT / "tests" / "data" / "scenario_baselines.json"
+SHIPPED = sorted(p.stem for p in SCENARIOS.glob("*.yaml") if not p.name.startswith(("sweep", "two_foils")))
+
+
+@pytest.fixture(autouse=True)
+def fmu_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+
+
+def record_digest(name, algorithm, duration):
+    """sha256 of every recorded column of a scenario's run and its bare-hull run (what the results hold)."""
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml", [f"simulation.duration={duration}",
+                                                          f"simulation.algorithm={algorithm}"])
+    sim = CoSimulation(scenario, check_against_hull(scenario))
+    record = sim.run()
+    assert not record.failed, record.failed
+    arrays = dict(record.columns)
+    if scenario.wing.enabled:
+        arrays.update({"bare." + k: v for k, v in sim.run(with_wing=False, duration=record.time[-1]).columns.items()})
+    h = hashlib.sha256()
+    for k in sorted(arrays):
+        h.update(k.encode())
+        h.update(np.ascontiguousarray(arrays[k]).tobytes())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("algorithm", ["gs", "jacobi"])
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_scenario_gives_the_hand_written_masters_numbers_bit_for_bit(name, algorithm):
+    recorded = json.loads(BASELINES.read_text())
+    expected = recorded["sha256"][f"{name}_{algorithm}"]
+    assert record_digest(name, {"gs": "gauss-seidel"}.get(algorithm, algorithm), recorded["duration_s"]) == expected
+
+
+def test_the_step_order_follows_the_feedthrough_and_breaks_cycles_at_held_inputs():
+    conns = [Connection("hull", "heave", "sensor", "x"), Connection("sensor", "y", "controller", "heave"),
+             Connection("controller", "theta", "wing", "theta"), Connection("hull", "heave", "wing", "heave"),
+             Connection("wing", "heave_force", "hull", "f"), Connection("wing", "v", "controller", "v"),
+             Connection("wing", "thrust", "log", "thrust")]
+    feedthrough = {"wing": True, "controller": True, "hull": False, "sensor": True, "log": True}
+    for declared, expected, held in (
+            (("log", "controller", "wing", "hull", "sensor"), ["hull", "sensor", "controller", "wing", "log"],
+             "wing.v -> controller.v"),
+            (("wing", "log", "controller", "hull", "sensor"), ["hull", "sensor", "wing", "log", "controller"],
+             "controller.theta -> wing.theta")):
+        units = {n: Unit(n, "fmu") for n in declared}
+        order = step_order(System(units, conns), conns, feedthrough)
+        # the hull has no feedthrough: first, whatever the declaration order; the sensor before the
+        # controller; the controller-wing cycle is broken at the one declared first (not at "log", which
+        # waits for the cycle but is not on it): it takes that input from the previous step
+        assert order.units == expected
+        assert {str(c) for c in order.held} == {held, "wing.heave_force -> hull.f"}
+
+
+def two_foil_statistics(duration, components, hs):
+    from flapfoil.models.coupled_frequency_domain import coupled_raos, spectral_statistics, \
+        with_wing_transfer_functions
+
+    scenario = load_scenario(SCENARIOS / "two_foils_10p6kn.yaml", [f"simulation.duration={duration}",
+                                                                   f"sea.components={components}", f"sea.hs={hs}"])
+    db = check_against_hull(scenario)
+    sim = CoSimulation(scenario, db)
+    record = sim.run()
+    assert not record.failed, record.failed
+    keep = record.time >= scenario.sea.ramp
+    c = {k: v[keep] for k, v in record.columns.items()}
+    sections = sim.wing_sections()
+    wings = {name: sim.model_wing(w) for name, w in sections.items()}
+    waves = sea_components(scenario, sim.length)
+    w = scenario.controller.feathering
+    hull = coupled_raos(db, list(wings.values()), w)
+    fd = spectral_statistics(hull, waves)
+    rows = {"heave_significant": (4 * np.std(c["hull.heave"]), fd["heave_significant_m"]),
+            "pitch_significant": (4 * np.std(c["hull.pitch"]), fd["pitch_significant_rad"])}
+    total = [0.0, 0.0]
+    for name, wing in wings.items():
+        st = spectral_statistics(with_wing_transfer_functions(hull, wing, w), waves, wing)
+        rows[f"{name} alpha_rms"] = (np.sqrt(np.mean(c[f"{name}.angle_of_attack"] ** 2)), st["alpha_rms_rad"])
+        rows[f"{name} mean_thrust"] = (np.mean(c[f"{name}.thrust"]), st["mean_thrust_N"])
+        total[0] += rows[f"{name} mean_thrust"][0]
+        total[1] += st["mean_thrust_N"]
+    rows["total mean_thrust"] = tuple(total)
+    bow_alone = spectral_statistics(coupled_raos(db, wings["wing_bow"], w), waves)
+    rows["pitch_significant bow wing alone"] = (None, bow_alone["pitch_significant_rad"])
+    return rows, sections
+
+
+def test_two_foils_in_small_waves_agree_with_the_frequency_domain_reference_for_n_wings():
+    rows, sections = two_foil_statistics(600.0, 50, 0.5)
+    assert sections["wing_bow"].x_position == 15.0 and sections["wing_aft"].x_position == -20.0
+    assert sections["wing_aft"].span == 6.0  # the rest of its section is the scenario's wing
+    for key in ("heave_significant", "pitch_significant", "wing_bow alpha_rms", "wing_aft alpha_rms",
+                "total mean_thrust"):
+        cosim, fd = rows[key]
+        assert cosim == pytest.approx(fd, rel=0.05), key
+    # the aft wing counts: the reference with the bow wing alone is further off than the tolerance
+    cosim = rows["pitch_significant"][0]
+    assert abs(cosim / rows["pitch_significant bow wing alone"][1] - 1) > 0.05
+
+
+def bad_system(tmp_path, connections, units=None):
+    units = units or ("    hull: {kind: hull}\n    controller: {kind: controller}\n    wing: {kind: wing}\n")
+    path = tmp_path / "bad_system.yaml"
+    path.write_text(f"extends: {SCENARIOS / 'paper_ss5_10p6kn.yaml'}\nsystem:\n  units:\n{units}  connections:\n"
+                    + "".join(f"    - {c}\n" for c in connections))
+    return path
+
+
+GOOD = ["hull -> controller", "hull -> wing", "controller -> wing", "wing.heave_force -> hull.external_heave_force"]
+
+
+@pytest.mark.parametrize("connection,expected", [
+    ("wing.heave_forse -> hull.external_pitch_moment",
+     "connection 'wing.heave_forse -> hull.external_pitch_moment': unit 'wing' has no variable 'heave_forse'"),
+    ("wing.thrust -> hull.heave", "hull.heave is an output; expected an input"),
+    ("wing.pitch_moment -> hull.external_heave_force", "unit mismatch, wing.pitch_moment is in 'N.m' and "
+                                                       "hull.external_heave_force in 'N'"),
+    ("rudder.angle -> wing.theta", "no unit 'rudder'"),
+    ("wing.pitch_moment hull.external_pitch_moment", "expected 'unit.output -> unit.input'"),
+])
+def test_a_bad_connection_is_one_clear_line_and_exit_2(tmp_path, capsys, connection, expected):
+    out = tmp_path / "out"
+    assert main(["run", str(bad_system(tmp_path, GOOD + [connection])), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
+
+
+def test_a_system_unit_section_is_checked_like_the_scenarios(tmp_path):
+    units = ("    hull: {kind: hull}\n    controller: {kind: controller}\n"
+             "    wing: {kind: wing, wing: {depth: 2.0}}\n")
+    with pytest.raises(ScenarioError, match=r"key 'system.units.wing.wing.depth' = 2.0 m: the wing would be above"):
+        check_against_hull(load_scenario(bad_system(tmp_path, GOOD, units)))
+
+
+if __name__ == "__main__" and "--record" in sys.argv:  # rewrite the baselines from the current code
+    data = json.loads(BASELINES.read_text())
+    data["sha256"] = {f"{n}_{a}": record_digest(n, {"gs": "gauss-seidel"}.get(a, a), data["duration_s"])
+                      for n in SHIPPED for a in ("gs", "jacobi")}
+    BASELINES.write_text(json.dumps(data, indent=1) + "\n")
