@@ -292,11 +292,25 @@ def _seconds(text):
         raise UserError(f"--checkpoint-every {text!r}: expected simulated seconds, e.g. 600s") from None
 
 
+def _load_run_input(path, sets):
+    """A scenario file, or a system structure file (.ssp, .ssd, OspSystemStructure.xml or its folder) with
+    the sea and the duration from --set (the file's step and stop time where --set gives none)."""
+    from .scenario import load_scenario
+    from .system_files import is_system_file, read_system_file, scenario_for, with_file_timing
+
+    if is_system_file(path):
+        return scenario_for(path, sets)
+    scenario = load_scenario(path, sets)
+    if scenario.system is not None and scenario.system.file is not None:
+        scenario = with_file_timing(scenario, read_system_file(scenario.system.file))
+    return scenario
+
+
 def cmd_run(args):
     import json
 
     from .run import CHECKPOINT, run_scenario
-    from .scenario import load_scenario, scenario_from_dict
+    from .scenario import scenario_from_dict
 
     if args.resume:
         folder = Path(args.resume)
@@ -307,7 +321,7 @@ def cmd_run(args):
     else:
         if not args.scenario:
             raise UserError("run: expected a scenario file (or --resume DIR)")
-        scenario = load_scenario(args.scenario, args.set or ())
+        scenario = _load_run_input(args.scenario, args.set or ())
         out = args.out
     every = _seconds(args.checkpoint_every) if args.checkpoint_every else None
     if every is not None and every <= 0:
@@ -501,7 +515,8 @@ def build_parser():
     tank.add_argument("--out", default="results/tank", help="output directory for the PNG and CSV")
     tank.set_defaults(func=cmd_foil_tank)
     run = sub.add_parser("run", help="co-simulate a scenario (Hull, PitchController and Wing FMUs via fmpy)")
-    run.add_argument("scenario", nargs="?", help="scenario YAML file")
+    run.add_argument("scenario", nargs="?", help="scenario YAML file, or a system structure: an .ssp archive, a "
+                     ".ssd, an OspSystemStructure.xml or its folder (sea and duration from --set)")
     run.add_argument("--checkpoint-every", default=None, metavar="SECONDS",
                      help="save the FMU states every so many simulated seconds (e.g. 600s)")
     run.add_argument("--resume", default=None, metavar="DIR", help="continue a killed run from its checkpoint")

@@ -220,20 +220,7 @@ def export_ssp(scenario: Scenario, path, source="scenario"):
 
 def read_ssp(path):
     """Read an exported .ssp back: {instance: (fmu member, {parameter: value})}, connections, stop time."""
+    from .system_files import parse_ssd
+
     with zipfile.ZipFile(path) as z:
-        root = ET.fromstring(z.read("SystemStructure.ssd"))
-    ns = {"ssd": SSD_NS, "ssv": SSV_NS}
-    comps = {}
-    for comp in root.iterfind(".//ssd:Component", ns):
-        params = {}
-        for p in comp.iterfind("ssd:ParameterBindings//ssv:Parameter", ns):
-            (child,) = list(p)
-            tag = child.tag.split("}")[1]
-            text = child.get("value")
-            params[p.get("name")] = {"Real": float, "Integer": int, "Boolean": lambda s: s == "true",
-                                     "String": str}[tag](text)
-        comps[comp.get("name")] = (comp.get("source"), params)
-    conns = [(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
-             for c in root.iterfind(".//ssd:Connection", ns)]
-    exp = root.find("ssd:DefaultExperiment", ns)
-    return comps, conns, float(exp.get("stopTime")) if exp is not None else None
+        return parse_ssd(ET.fromstring(z.read("SystemStructure.ssd")), z.read, str(path))

@@ -372,8 +372,21 @@ class CoSimulation:
             speed = interface.get("speed")
             if speed is not None and speed.causality == "input" and unit.acts_as == "controller":
                 params["speed"] = self.speed  # the constant speed a controller measures
-        params.update(unit.parameters)
-        return params
+        sea = {k: v for k, v in self.sea_given().items() if k in interface}
+        if unit.from_file:  # the file's values, and the sea the scenario gives over them
+            return {**params, **unit.parameters, **sea}
+        return {**params, **(sea if unit.kind == "fmu" else {}), **unit.parameters}
+
+    def sea_given(self):
+        """The FMU sea parameters of the ``sea:`` keys the scenario gives (in the file, by extends or --set)."""
+        given = self.scenario.sea.model_fields_set
+        p = sea_parameters(self.scenario, self.length)
+        keys = {"kind": ["sea_state_kind"], "spectrum": ["sea_state_kind"], "hs": ["significant_wave_height"],
+                "tp": ["peak_period"], "gamma": ["gamma"], "components": ["n_components"], "seed": ["seed"],
+                "ramp": ["ramp_duration"], "omega_min_factor": ["omega_min_factor"],
+                "omega_max_factor": ["omega_max_factor"], "height": ["regular_wave_height"],
+                "wavelength_over_length": ["regular_wave_frequency"]}
+        return {k: p[k] for field in given for k in keys.get(field, [])}
 
     # --- the system as the master runs it --------------------------------------
     def plan(self, system: System):

@@ -70,6 +70,7 @@ class Unit:
     role: str | None = None  # what a foreign FMU stands in for (hull, wing, controller), if anything
     wing: object = None  # the unit's own wing section (kind wing; a controller takes its wing's)
     controller: object = None  # the unit's own controller section (kind controller)
+    from_file: bool = False  # read from a system structure file: the scenario's sea overrides its values
 
     @property
     def acts_as(self):
@@ -81,13 +82,16 @@ class System:
     units: dict  # name -> Unit, in declaration order
     connections: list  # Connection, in declaration order
     source: str = "system"  # where it was written (for error messages)
+    step: float | None = None  # what a system structure file says (OSP's BaseStepSize, SSP's stop time)
+    stop: float | None = None
 
     def without_wings(self):
         """The same system with its wings and controllers (built-in, or FMUs in those roles) left out:
         the bare hull in the same sea, for the comparison run."""
         gone = {n for n, u in self.units.items() if u.acts_as in ("wing", "controller")}
         return System({n: u for n, u in self.units.items() if n not in gone},
-                      [c for c in self.connections if c.source not in gone and c.target not in gone], self.source)
+                      [c for c in self.connections if c.source not in gone and c.target not in gone], self.source,
+                      self.step, self.stop)
 
     def wing_of(self, controller, connections):
         """The wing unit a controller drives (None if it drives none), from the checked connections."""

@@ -156,3 +156,72 @@ if __name__ == "__main__" and "--record" in sys.argv:  # rewrite the baselines f
     data["sha256"] = {f"{n}_{a}": record_digest(n, {"gs": "gauss-seidel"}.get(a, a), data["duration_s"])
                       for n in SHIPPED for a in ("gs", "jacobi")}
     BASELINES.write_text(json.dumps(data, indent=1) + "\n")
+
+
+SETS = ["simulation.duration=60", "sea.hs=3.0", "sea.seed=7", "controller.feathering=0.3",
+        "simulation.compare_without_wing=false", "output.plots=false", "simulation.algorithm=jacobi",
+        "simulation.output_interval=0.05"]
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """The paper case (values away from the defaults) exported as OSP and SSP, and its direct Jacobi run."""
+    from flapfoil.orchestrator.export import export_osp, export_ssp
+    from flapfoil.orchestrator.run import run_scenario
+
+    folder = tmp_path_factory.mktemp("exported")
+    scenario = load_scenario(SCENARIOS / "paper_ss5_10p6kn.yaml", SETS)
+    return {"osp": export_osp(scenario, folder / "osp") / "OspSystemStructure.xml",
+            "ssp": export_ssp(scenario, folder / "paper.ssp"), "direct": run_scenario(scenario, write=False)[1]}
+
+
+@pytest.mark.parametrize("kind", ["ssp", "osp"])
+def test_an_exported_system_runs_in_flapfoil_and_gives_the_direct_runs_numbers(exported, kind, tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "out"
+    sets = ["simulation.algorithm=jacobi", "simulation.output_interval=0.05", "output.plots=false"]
+    if kind == "osp":  # OSP has no stop time: the duration comes from --set (SSP's DefaultExperiment has it)
+        sets.append("simulation.duration=60")
+    assert main(["run", str(exported[kind]), "--out", str(out), "--quiet"] + [a for s in sets for a in ("--set", s)]) == 0
+    with xr.open_dataset(out / "timeseries.nc") as ds:
+        direct = exported["direct"]
+        assert ds.sizes["time"] == direct.sizes["time"] == 1201
+        for v in ("heave", "pitch", "theta", "thrust", "angle_of_attack"):
+            scale = np.abs(direct[v].values).max()
+            assert np.max(np.abs(ds[v].values - direct[v].values)) <= 1e-9 * scale, v
+    summary = json.loads((out / "summary.json").read_text())
+    assert "heave_significant_without_wing_m" in summary  # it knew the hull and the wing from the FMUs
+
+
+def test_a_scenario_naming_a_system_file_gives_it_its_sea(exported, tmp_path):
+    """A sea key the scenario gives reaches every unit with the sea's parameters, over the file's values."""
+    from flapfoil.orchestrator.master import CoSimulation
+    from flapfoil.orchestrator.system_files import read_system_file
+
+    path = tmp_path / "from_file.yaml"
+    path.write_text(f"system:\n  file: {exported['ssp']}\nsea:\n  hs: 1.5\nsimulation:\n  duration: 5\n")
+    scenario = load_scenario(path)
+    sim = CoSimulation(scenario, check_against_hull(scenario))
+    plans, _, order = sim.plan(read_system_file(exported["ssp"]))
+    assert order.units == ["hull", "controller", "wing"]
+    for name in ("hull", "wing"):
+        assert plans[name].parameters["significant_wave_height"] == 1.5
+        assert plans[name].parameters["seed"] == 7  # not given by the scenario: the file's
+    assert plans["controller"].parameters["feathering"] == 0.3
+
+
+def test_fmpys_ssp_runner_runs_the_export_with_its_parameter_values(exported):
+    """fmpy's simulate_ssp applies a system-level parameter set and sets every input connector each step
+    (0 if unconnected): the export carries the set and lists only connected inputs, so the controller keeps
+    its speed.  fmpy starts its connectors at 0 (not at the units' initial outputs): close, not equal."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+
+    parameters = read_ssd(str(exported["ssp"])).system.parameterBindings[0].parameterValues[0]
+    result = simulate_ssp(str(exported["ssp"]), stop_time=60.0, step_size=0.05, parameter_set=parameters)
+    direct = exported["direct"]
+    keep = slice(400, 1200)  # after the 20 s ramp; fmpy's row k holds the outputs after its step k
+    assert np.mean(result["wing.thrust"][keep]) == pytest.approx(np.mean(direct.thrust.values[401:1201]), rel=0.01)
+    assert np.std(result["hull.heave"][keep]) == pytest.approx(np.std(direct.heave.values[401:1201]), rel=0.01)
+    assert np.max(np.abs(result["controller.theta"])) == pytest.approx(float(np.abs(direct.theta).max()), rel=0.01)
