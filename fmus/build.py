@@ -43,7 +43,8 @@ class UnitSpec:
 UNITS = {
     "hull": UnitSpec("hull", "hull_slave.py", "Hull", ("constants.py", "waves.py", "hull_time_domain.py"), False),
     "wing": UnitSpec("wing", "wing_slave.py", "Wing", ("constants.py", "waves.py", "lift_curves.py", "wing.py"), True),
-    "controller": UnitSpec("controller", "controller_slave.py", "PitchController", ("controllers.py",), True),
+    "controller": UnitSpec("controller", "controller_slave.py", "PitchController", ("constants.py", "controllers.py"),
+                           True),
     "prescribed_motion": UnitSpec("prescribed_motion", "prescribed_motion_slave.py", "PrescribedMotion",
                                   ("constants.py", "lift_curves.py", "wing.py", "tank.py"), False),
 }
@@ -151,7 +152,7 @@ def _complete_model_description(src_fmu: Path, dst_fmu: Path, spec: UnitSpec, di
     support = importlib.import_module("flapfoil.fmus.fmu_support")
     with zipfile.ZipFile(src_fmu) as zin:
         md = ET.fromstring(zin.read("modelDescription.xml"))
-        units_of = _units_by_variable(zin, spec)
+        units_of, starts = _declared(zin, spec)
         md.set("generationTool", f"flapfoil {__version__} (pythonfmu)")
         md.set("version", digest)  # the content hash of the embedded sources
         # UnitDefinitions follow CoSimulation (FMI 2.0 schema order)
@@ -161,7 +162,8 @@ def _complete_model_description(src_fmu: Path, dst_fmu: Path, spec: UnitSpec, di
             el = ET.SubElement(unit_defs, "Unit", name=u)
             exps = support.UNITS[u]
             if exps:
-                ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in exps.items()})
+                ET.SubElement(el, "BaseUnit", {k: repr(v) if isinstance(v, float) else str(v)
+                                               for k, v in exps.items()})
         md.insert(list(md).index(md.find("CoSimulation")) + 1, unit_defs)
         variables = md.find("ModelVariables")
         outputs = []
@@ -169,6 +171,9 @@ def _complete_model_description(src_fmu: Path, dst_fmu: Path, spec: UnitSpec, di
             real = sv.find("Real")
             if real is not None and sv.get("name") in units_of:
                 real.set("unit", units_of[sv.get("name")])
+            if real is not None and real.get("start") is not None:
+                # pythonfmu writes 16 digits (not always the same double): write what the slave holds
+                real.set("start", repr(float(starts[sv.get("name")])))
             if sv.get("causality") == "output":
                 outputs.append(index)
         structure = md.find("ModelStructure")
@@ -193,8 +198,8 @@ def _complete_model_description(src_fmu: Path, dst_fmu: Path, spec: UnitSpec, di
     tmp_dst.replace(dst_fmu)
 
 
-def _units_by_variable(zin: zipfile.ZipFile, spec: UnitSpec):
-    """Instantiate the slave once (as pythonfmu did) to read the units it declares."""
+def _declared(zin: zipfile.ZipFile, spec: UnitSpec):
+    """Instantiate the slave once (as pythonfmu did) to read the units it declares and its start values."""
     with tempfile.TemporaryDirectory(prefix="flapfoil_units_") as tmp:
         zin.extractall(tmp)
         resources = Path(tmp) / "resources"
@@ -208,7 +213,7 @@ def _units_by_variable(zin: zipfile.ZipFile, spec: UnitSpec):
             mod = importlib.util.module_from_spec(mod_spec)
             mod_spec.loader.exec_module(mod)
             instance = getattr(mod, spec.class_name)(instance_name="units", resources=str(resources))
-            return dict(instance.units)
+            return dict(instance.units), {v.name: getattr(instance, v.name) for v in instance.vars.values()}
         finally:
             sys.path.remove(str(resources))
 

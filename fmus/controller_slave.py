@@ -9,7 +9,7 @@ import math
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
-from _flapfoil_embedded import controllers, fmu_support
+from _flapfoil_embedded import constants, controllers, fmu_support
 
 LAWS = {0: "paper", 1: "state_feedback"}
 
@@ -32,12 +32,18 @@ class PitchController(fmu_support.SlaveSupport, Fmi2Slave):
         d("k_pitch_rate", "parameter", "state feedback gain on pitch rate (rad per rad/s)", "s", 0.0)
         d("theta_max", "parameter", "limit on |theta|", "rad", math.radians(20.0))
         d("theta_rate_max", "parameter", "limit on |dtheta/dt|", "rad/s", math.radians(60.0))
-        d("wing_arm", "parameter", "x_w - x_r: the wing's distance forward of the rotation centre", "m", 15.264214)
+        d("wing_arm", "parameter", "x_w - x_r: the wing's distance forward of the rotation centre", "m",
+          constants.PAPER_WING_X - constants.PAPER_ROTATION_CENTRE[0])
+        d("speed", "parameter", "ship speed through the water U (a constant; measured_speed replaces it)", "m/s",
+          constants.PAPER_SPEED)
         d("heave", "input", "hull heave, +z up", "m", 0.0)
         d("pitch", "input", "hull pitch, bow down +", "rad", 0.0)
         d("heave_velocity", "input", "hull heave rate", "m/s", 0.0)
         d("pitch_velocity", "input", "hull pitch rate", "rad/s", 0.0)
-        d("speed", "input", "ship speed through the water", "m/s", 5.453111)
+        # an input every master can leave unset: 0 (its start value, and what some masters give an
+        # unconnected input) means no speed log is connected
+        d("measured_speed", "input", "measured speed through the water: when > 0 it replaces the speed "
+          "parameter", "m/s", 0.0)
         d("theta", "output", "wing self-pitch command relative to the hull, nose up +", "rad", 0.0)
         self._law = None
 
@@ -53,17 +59,20 @@ class PitchController(fmu_support.SlaveSupport, Fmi2Slave):
                 self._law = controllers.StateFeedbackPitch(
                     (self.k_heave, self.k_pitch, self.k_heave_rate, self.k_pitch_rate), **limits)
             self.theta = self._law.step(self.heave, self.pitch, self.heave_velocity, self.pitch_velocity,
-                                        self.speed, 0.0)
+                                        self._speed(), 0.0)
         except Exception as err:
             self.fail("exit_initialization_mode", 0.0, err)
 
     def do_step(self, current_time, step_size):
         try:
             self.theta = self._law.step(self.heave, self.pitch, self.heave_velocity, self.pitch_velocity,
-                                        self.speed, step_size)
+                                        self._speed(), step_size)
         except Exception as err:
             self.fail("do_step", current_time, err)
         return True
+
+    def _speed(self):
+        return self.measured_speed if self.measured_speed > 0 else self.speed
 
     def internal_state(self):
         return {} if self._law is None else {"theta": self._law.theta}

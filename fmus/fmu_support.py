@@ -9,7 +9,10 @@ attribute of its own).
 from __future__ import annotations
 
 import json
+import math
 import operator
+import os
+import sys
 import traceback
 
 from pythonfmu import Fmi2Causality, Fmi2Variability, Integer, Real, String
@@ -21,6 +24,7 @@ UNITS = {
     "m/s2": {"m": 1, "s": -2}, "rad/s2": {"rad": 1, "s": -2}, "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3}, "1": {}, "m2": {"m": 2},
     "kg/m3": {"kg": 1, "m": -3}, "rad/m": {"rad": 1, "m": -1}, "rad.s/m": {"rad": 1, "s": 1, "m": -1},
+    "deg": {"rad": 1, "factor": math.pi / 180.0},  # value in deg x factor = value in rad
 }
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
@@ -28,6 +32,9 @@ _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input
 
 
 SEA_KINDS = {0: "calm", 1: "jonswap", 2: "pierson-moskowitz", 3: "regular"}
+
+#: set by flapfoil's master, which instantiates every unit with logging on and keeps their messages
+MASTER_LOGS = "FLAPFOIL_MASTER_RECEIVES_FMU_LOGS"
 
 
 def _list_reader(names):
@@ -157,10 +164,14 @@ class SlaveSupport:
     def fail(self, what, time, err):
         """Log the full traceback (pythonfmu passes only the repr to the master) and re-raise with context."""
         tb = traceback.format_exc()
+        report = f"{self.modelName} ({self.instance_name}) failed in {what} at t = {time:.6g} s:\n{tb}"
         try:  # reaches the master through the FMI logger (pythonfmu itself passes on only the repr)
-            self.log(f"{self.modelName} ({self.instance_name}) failed in {what} at t = {time:.6g} s:\n{tb}",
-                     Fmi2Status.error)
+            self.log(report, Fmi2Status.error)
         except Exception:
             pass
+        if not os.environ.get(MASTER_LOGS):
+            # pythonfmu's binary hands messages to the logger only when the master turned logging on
+            # (loggingOn): for any other master the report goes to the process's stderr as well
+            print(report, file=sys.stderr, flush=True)
         raise RuntimeError(f"{self.modelName} unit {self.instance_name!r}, {what} at t = {time:.6g} s: "
                            f"{type(err).__name__}: {err}") from err

@@ -10,7 +10,7 @@ import os
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
-from _flapfoil_embedded import fmu_support, hull_time_domain, waves
+from _flapfoil_embedded import constants, fmu_support, hull_time_domain, waves
 
 
 
@@ -26,7 +26,8 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         d = self.declare
         d("hull_data_set", "parameter", "hull whose fitted model is used (embedded data sets: see resources/hulls)",
           start=self._default_data_set(), kind="string")
-        d("speed", "parameter", "ship forward speed U (must be one the hull data set was fitted at)", "m/s", 5.453111)
+        d("speed", "parameter", "ship forward speed U (must be one the hull data set was fitted at)", "m/s",
+          constants.PAPER_SPEED)
         self.declare_sea()
         d("initial_heave", "parameter", "heave at t = 0 (free decay)", "m", 0.0)
         d("initial_pitch", "parameter", "pitch at t = 0 (free decay)", "rad", 0.0)

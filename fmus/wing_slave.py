@@ -7,7 +7,7 @@ for t + dt.  The build replaces ``_flapfoil_embedded`` by a content-hashed name.
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
-from _flapfoil_embedded import fmu_support, waves, wing
+from _flapfoil_embedded import constants, fmu_support, waves, wing
 
 LIFT_MODELS = {0: "linear", 1: "naca0012_static"}
 
@@ -41,19 +41,21 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
         d("span", "parameter", "wing span b", "m", 6.0)
         d("root_chord", "parameter", "root chord", "m", 1.0)
         d("tip_chord", "parameter", "tip chord", "m", 0.5)
-        d("sweep_le_deg", "parameter", "leading-edge sweep [deg] (geometry only)", "1", 9.4)
+        d("sweep_le_deg", "parameter", "leading-edge sweep (geometry only)", "deg", 9.4)
         d("pivot_fraction", "parameter", "pivot position from the leading edge, fraction of chord", "1", 1.0 / 3.0)
-        d("x_position", "parameter", "pivot x from midship, forward +", "m", 15.0)
+        d("x_position", "parameter", "pivot x from midship, forward +", "m", constants.PAPER_WING_X)
         d("depth", "parameter", "mean depth of the pivot below the calm waterline", "m", 7.0)
-        d("rotation_centre_x", "parameter", "hull rotation centre x from midship", "m", -0.264214)
-        d("rotation_centre_z", "parameter", "hull rotation centre z from the waterline", "m", -1.0)
+        d("rotation_centre_x", "parameter", "hull rotation centre x from midship", "m",
+          constants.PAPER_ROTATION_CENTRE[0])
+        d("rotation_centre_z", "parameter", "hull rotation centre z from the waterline", "m",
+          constants.PAPER_ROTATION_CENTRE[1])
         d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall", start=0, kind="integer")
         d("unsteady", "parameter", "1: Wagner lift states and added-mass lift", start=0, kind="integer")
         d("chi", "parameter", "lift correction factor", "1", 1.0)
         d("include_thrust_moment", "parameter", "1: pitch moment includes (z_w - z_r) x thrust", start=1,
           kind="integer")
         d("water_density", "parameter", "sea water density", "kg/m3", 1025.0)
-        d("speed", "parameter", "ship forward speed U", "m/s", 5.453111)
+        d("speed", "parameter", "ship forward speed U", "m/s", constants.PAPER_SPEED)
         self.declare_sea()
         d("heave", "input", "hull heave at the rotation centre, +z up", "m", 0.0)
         d("pitch", "input", "hull pitch, bow down +", "rad", 0.0)

@@ -18,6 +18,13 @@ KINEMATIC_VISCOSITY_SEA_WATER = 1.19e-6  # m^2/s at 15 degC (ITTC 7.5-02-01-03)
 KNOT = 1852.0 / 3600.0  # m/s
 KILOPOND = 9.80665  # N per kp (the paper quotes thrust in kp)
 
+# The paper's case, for the FMUs' start values (a unit run by another master without parameters set
+# runs the paper's case): 10.6 kn, and the rotation centre of the committed paper_ship database
+# (its attributes rotation_centre_x_m, rotation_centre_z_m; a test checks they agree), the wing at x = 15 m.
+PAPER_SPEED = 10.6 * KNOT  # m/s
+PAPER_ROTATION_CENTRE = (-0.264213845468159, -0.9999999999999998)  # m
+PAPER_WING_X = 15.0  # m
+
 
 def vertical_displacement(heave, pitch, x, x_rotation_centre=0.0):
     """Vertical displacement [m] of a hull point at longitudinal position x.

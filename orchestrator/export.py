@@ -54,7 +54,7 @@ OSP_GROUPS = {
         ("AngularDisplacement", "self_pitch_command", ["theta"]),
         ("LinearVelocity", "heave_velocity_in", ["heave_velocity"]),
         ("AngularVelocity", "pitch_velocity_in", ["pitch_velocity"]),
-        ("LinearVelocity", "speed_in", ["speed"]),
+        ("LinearVelocity", "measured_speed_in", ["measured_speed"]),
     ],
 }
 

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import os
 from collections import deque
 import time
 from dataclasses import dataclass, field
@@ -37,6 +38,8 @@ from pathlib import Path
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
+
+from flapfoil.fmus.fmu_support import MASTER_LOGS
 
 from . import foreign
 from .scenario import Scenario, ScenarioError
@@ -115,6 +118,7 @@ class FMUUnit:
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
         self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
+        os.environ[MASTER_LOGS] = "1"  # flapfoil's slaves need not also print their failures to stderr
         self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.instantiated = True
         self.worst_status = 0

@@ -245,3 +245,67 @@ def test_the_fmus_run_in_a_fresh_environment_with_only_numpy_and_fmpy(tmp_path):
     assert mean_thrust > 0 and 1.0 < heave_s < 10.0
     freeze = subprocess.run([str(py), "-m", "pip", "freeze"], capture_output=True, text=True).stdout.lower()
     assert "flapfoil" not in freeze and "scipy" not in freeze
+
+
+@pytest.mark.parametrize("unit", ["hull", "wing", "controller", "prescribed_motion"])
+def test_each_fmu_runs_from_its_start_values_with_every_input_left_at_zero(unit):
+    """What other masters do (cofmupy sets an unconnected input to 0): nothing set, inputs 0, 10 s."""
+    from fmpy.fmi2 import FMU2Slave
+
+    fmu, unzipped = ensure_fmu(unit)
+    md = read_model_description(str(fmu))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipped), modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName=unit)
+    slave.instantiate()
+    try:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        inputs = [v.valueReference for v in md.modelVariables if v.causality == "input"]
+        outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+        for k in range(200):
+            if inputs:
+                slave.setReal(inputs, [0.0] * len(inputs))
+            slave.doStep(k * 0.05, 0.05)
+            assert np.all(np.isfinite(slave.getReal(outputs)))
+        slave.terminate()
+    finally:
+        slave.freeInstance()
+
+
+def test_start_values_are_the_paper_case_at_full_precision_and_degrees_are_a_unit():
+    from flapfoil.models.constants import KNOT, PAPER_ROTATION_CENTRE
+    from flapfoil.models.hydrodynamic_database import default_database_path, load_database
+
+    x_r, z_r = load_database(default_database_path("paper_ship")).rotation_centre
+    assert PAPER_ROTATION_CENTRE == (x_r, z_r)
+    wing = {v.name: v for v in read_model_description(str(ensure_fmu("wing")[0])).modelVariables}
+    ctl = {v.name: v for v in read_model_description(str(ensure_fmu("controller")[0])).modelVariables}
+    assert float(wing["rotation_centre_x"].start) == x_r and float(wing["rotation_centre_z"].start) == z_r
+    assert float(ctl["wing_arm"].start) == 15.0 - x_r
+    assert float(ctl["speed"].start) == float(wing["speed"].start) == 10.6 * KNOT
+    assert float(wing["pivot_fraction"].start) == 1.0 / 3.0
+    md = read_model_description(str(ensure_fmu("wing")[0]))
+    deg = {u.name: u for u in md.unitDefinitions}["deg"].baseUnit
+    assert wing["sweep_le_deg"].unit == "deg" and deg.rad == 1 and deg.factor == np.pi / 180
+
+
+def test_a_failing_flapfoil_fmu_reports_on_stderr_to_a_master_that_turned_logging_off(monkeypatch, capfd):
+    from fmpy.fmi2 import FMU2Slave
+
+    from flapfoil.fmus.fmu_support import MASTER_LOGS
+
+    monkeypatch.delenv(MASTER_LOGS, raising=False)
+    fmu, unzipped = ensure_fmu("wing")
+    md = read_model_description(str(fmu))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipped), modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName="wing_logging_off")
+    slave.instantiate(loggingOn=False)
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.setReal([{v.name: v.valueReference for v in md.modelVariables}["speed"]], [0.0])
+    with pytest.raises(Exception, match="fatal"):
+        slave.exitInitializationMode()
+    err = capfd.readouterr().err
+    assert "Wing (wing_logging_off) failed in exit_initialization_mode" in err
+    assert "ValueError: speed = 0.0: the wing needs a forward speed > 0 m/s" in err
