@@ -2,6 +2,8 @@
 
     python benchmarks/cosimulation.py [--duration 10800] [--repeats 3] [--sweep-cases 16] [--sweep-duration 600]
 
+0. the generic master (a step loop generated for the graph) against the hand-written three-unit loop it
+   replaced (kept here only, :func:`hand_loop`), interleaved in this process: same FMUs, same numbers;
 1. the three-FMU co-simulation (fmpy master, Gauss-Seidel, default step): wall time, x real time,
    us per macro step, split into time inside FMI calls and the master's own time;
 2. the same physics stepped in-process without FMI (orchestrator/in_process.py): the floor, and the
@@ -11,6 +13,8 @@
 """
 
 import argparse
+import ctypes
+import math
 import os
 import tempfile
 import time
@@ -25,20 +29,94 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def timed_fmi_calls():
-    """Wrap FMUUnit's per-step calls to accumulate the time spent inside them."""
+    """Wrap every FMUUnit's per-step C functions (setReal, getReal, doStep) to accumulate the time inside them."""
     spent = {"fmi": 0.0, "calls": 0}
-    for name in ("step", "push", "pull"):
-        original = getattr(master.FMUUnit, name)
+    original = master.FMUUnit._step_functions
 
-        def wrapper(self, *a, _original=original):
-            t0 = time.perf_counter()
-            r = _original(self, *a)
-            spent["fmi"] += time.perf_counter() - t0
-            spent["calls"] += 1
-            return r
+    def timed(self):
+        def wrap(f):
+            def call(*a):
+                t0 = time.perf_counter()
+                r = f(*a)
+                spent["fmi"] += time.perf_counter() - t0
+                spent["calls"] += 1
+                return r
+            return call
+        return tuple(wrap(f) for f in original(self))
 
-        setattr(master.FMUUnit, name, wrapper)
-    return spent
+    master.FMUUnit._step_functions = timed
+    return spent, lambda: setattr(master.FMUUnit, "_step_functions", original)
+
+
+def hand_loop(sim, duration):
+    """The hand-written Gauss-Seidel loop for hull -> controller -> wing that the generic master replaced
+    (orchestrator/master.py before issue 14), on the same FMU units and bus: (wall time of the loop, record)."""
+    s = sim.scenario.simulation
+    h = s.step
+    n = int(round(duration / h))
+    plans, _, _ = sim.plan(sim.system)
+    units = sim._units(plans)
+    hull, ctl, wing = units["hull"], units["controller"], units["wing"]
+    names = [f"{u}.{v}" for u, p in plans.items() for v in p.outputs]
+    nrec = len(names)
+    bus_c = (ctypes.c_double * nrec)()
+    bus = np.ctypeslib.as_array(bus_c)
+    offsets = np.cumsum([0] + [len(p.outputs) for p in plans.values()])
+    for u, o in zip(units.values(), offsets):
+        u.bind_outputs(bus_c, int(o))
+    index = {name: i for i, name in enumerate(names)}
+    ctl_idx = np.array([index["hull." + v] for v in ctl.input_names], dtype=np.intp)
+    wing_idx = np.array([index[("controller." if v == "theta" else "hull.") + v] for v in wing.input_names],
+                        dtype=np.intp)
+    hull_idx = np.array([index["wing.heave_force"], index["wing.pitch_moment"]], dtype=np.intp)
+    data = np.empty((n + 1, nrec))
+    try:
+        for u in units.values():
+            u.instantiate()
+        for u, idx in ((hull, None), (ctl, ctl_idx), (wing, wing_idx)):
+            u.set_parameters(plans[u.name].parameters)
+            if idx is not None:
+                bus.take(idx, out=u.inputs)
+                u.push()
+            u.exit_initialization()
+            u.pull()
+        bus.take(hull_idx, out=hull.inputs)
+        hull.push()
+        data[0] = bus
+        hull_step, hull_pull, hull_push = hull.step, hull.pull, hull.push
+        ctl_step, ctl_pull, ctl_push, ctl_in = ctl.step, ctl.pull, ctl.push, ctl.inputs
+        wing_step, wing_pull, wing_push, wing_in = wing.step, wing.pull, wing.push, wing.inputs
+        hull_in, take = hull.inputs, bus.take
+        record_row, ones = bus, np.ones(nrec)
+        t0 = time.perf_counter()
+        for k in range(n):
+            t = k * h
+            current = "hull"
+            hull_step(t, h)
+            hull_pull()
+            current = "controller"
+            take(ctl_idx, out=ctl_in)
+            ctl_push()
+            ctl_step(t, h)
+            ctl_pull()
+            current = "wing"
+            take(wing_idx, out=wing_in)
+            wing_push()
+            wing_step(t, h)
+            wing_pull()
+            take(hull_idx, out=hull_in)
+            current = "hull"
+            hull_push()
+            data[k + 1] = record_row
+            if not math.isfinite(record_row.dot(ones)):
+                raise RuntimeError(f"not finite after {current}")
+            if (k + 1) % 20 == 0:
+                pass  # the progress bar's update (disabled in the benchmark, as in the generic master's run)
+        wall = time.perf_counter() - t0
+    finally:
+        for u in units.values():
+            u.close()
+    return wall, {name: data[:, j] for j, name in enumerate(names)}
 
 
 def main(argv=None):
@@ -55,17 +133,26 @@ def main(argv=None):
     sim.run(duration=10.0)  # build and cache the FMUs outside the measurement
     n = int(round(args.duration / scenario.simulation.step))
 
-    walls = []
-    for _ in range(args.repeats):  # this machine's run-to-run spread is several per cent: show it
+    walls, hand = [], []
+    for _ in range(args.repeats):  # interleaved: the other helpers' load changes from minute to minute
         record = sim.run()
         walls.append(record.wall_time)
+        wall_hand, columns = hand_loop(sim, args.duration)
+        hand.append(wall_hand)
+    same = all(np.array_equal(columns[k], record.columns[k]) for k in record.columns)
     wall = float(np.median(walls))
+    print(f"generic master vs the hand-written loop, interleaved x {args.repeats}: {1e6 * wall / n:.1f} vs "
+          f"{1e6 * float(np.median(hand)) / n:.1f} us per step (medians; generic runs "
+          f"{', '.join(f'{args.duration / w:.0f}' for w in walls)} x, hand {', '.join(f'{args.duration / w:.0f}' for w in hand)}"
+          f" x real time); generic / hand real-time factor {float(np.median(hand)) / wall:.3f}; same numbers: "
+          f"{'bit for bit' if same else 'NO'} (the generic run's time includes instantiation, the hand loop's not)")
     print(f"co-simulation, 3 FMUs via fmpy, {args.duration:.0f} s at h = {scenario.simulation.step} s ({n} steps): "
           f"{wall:.1f} s wall, {args.duration / wall:.0f} x real time, {1e6 * wall / n:.1f} us per step "
           f"(median of {len(walls)}; runs: {', '.join(f'{args.duration / w:.0f} x' for w in walls)})")
 
-    spent = timed_fmi_calls()
+    spent, restore = timed_fmi_calls()
     rec2 = sim.run()
+    restore()
     fmi = spent["fmi"]
     print(f"  instrumented run: {rec2.wall_time:.1f} s wall; inside FMI calls {fmi:.1f} s "
           f"({100 * fmi / rec2.wall_time:.0f} %, {spent['calls'] / n:.0f} calls per step, "

@@ -43,7 +43,8 @@ from flapfoil.fmus.fmu_support import MASTER_LOGS
 
 from . import foreign
 from .scenario import Scenario, ScenarioError
-from .system import RECORDED, System, Unit, expand_connections, ship_system, step_order
+from .system import (RECORDED, Connection, System, Unit, expand_connections, parse_connection, ship_system,
+                     step_order)
 
 SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}
 
@@ -288,7 +289,7 @@ class CoSimulation:
     """Builds, connects and steps the units of one scenario's system (the built-in ship template, or the
     scenario's ``system:``)."""
 
-    def __init__(self, scenario: Scenario, db, *, cache_root=None, system=None):
+    def __init__(self, scenario: Scenario, db, *, cache_root=None, system=None, source="scenario"):
         self.scenario = scenario
         self.db = db
         self.cache_root = cache_root
@@ -296,11 +297,12 @@ class CoSimulation:
         self.speed = float(db.speeds[np.argmin(np.abs(db.speeds - scenario.ship.speed))])
         self.x_r, self.z_r = db.rotation_centre
         self._system = system
+        self.source = source  # where the scenario came from, for error messages
 
     @property
     def system(self) -> System:
         if self._system is None:
-            self._system = scenario_system(self.scenario)
+            self._system = scenario_system(self.scenario, self.source)
         return self._system
 
     # --- parameters ----------------------------------------------------------
@@ -671,11 +673,11 @@ def _model_description(fmu):
     return read_model_description(str(fmu))
 
 
-def scenario_system(scenario: Scenario) -> System:
+def scenario_system(scenario: Scenario, source="scenario") -> System:
     """The scenario's system: its ``system:`` section, or the built-in ship template."""
     if scenario.system is None:
-        return ship_system(scenario)
-    return system_from_section(scenario)
+        return ship_system(scenario, source)
+    return system_from_section(scenario, source)
 
 
 def system_from_section(scenario: Scenario, source="scenario") -> System:
@@ -689,7 +691,8 @@ def system_from_section(scenario: Scenario, source="scenario") -> System:
         kind = u.kind or "fmu"
         units[name] = Unit(name, kind, fmu=u.fmu, parameters=dict(u.parameters), variables=dict(u.variables),
                            role=u.role, wing=u.wing, controller=u.controller)
-    return System(units, list(sec.connections), source)
+    where = f"{source}: key 'system.connections'"
+    return System(units, [Connection(*parse_connection(text, where)) for text in sec.connections], source)
 
 
 class Checkpoint:

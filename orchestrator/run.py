@@ -25,7 +25,7 @@ def run_scenario(scenario: Scenario, out_dir=None, progress=False, source="scena
     """
     db = check_against_hull(scenario, source)
     out = Path(out_dir) if out_dir else default_output_dir(scenario)
-    sim = CoSimulation(scenario, db)
+    sim = CoSimulation(scenario, db, source=source)
     checkpoint = Checkpoint(out / CHECKPOINT, scenario.digest())
     if resume and not checkpoint.exists():
         raise ScenarioError(f"--resume {out}: no {CHECKPOINT} there to continue from")

@@ -46,14 +46,17 @@ CONTROLLER_ROLES = ("heave", "pitch", "heave_velocity", "pitch_velocity", "speed
 
 @dataclass(frozen=True)
 class Connection:
-    """An output of one unit into an input of another."""
+    """An output of one unit into an input of another (output and input None: every output of the source
+    named like an input of the target, expanded against their interfaces)."""
 
     source: str
-    output: str
+    output: str | None
     target: str
-    input: str
+    input: str | None
 
     def __str__(self):
+        if self.output is None:
+            return f"{self.source} -> {self.target}"
         return f"{self.source}.{self.output} -> {self.target}.{self.input}"
 
 
@@ -132,11 +135,10 @@ def expand_connections(system: System, interfaces: dict):
     """Check every connection against the units' interfaces ({unit: {role name: Variable}}) and expand the
     ``a -> b`` shorthand.  Errors name the connection and what was expected."""
     out = []
-    for text in system.connections:
-        where = f"{system.source}: key 'system.connections'"
-        a, va, b, vb = parse_connection(text, where) if isinstance(text, str) else \
-            (text.source, text.output, text.target, text.input)
-        shown = text if isinstance(text, str) else str(text)
+    where = f"{system.source}: key 'system.connections'"
+    for conn in system.connections:
+        a, va, b, vb = conn.source, conn.output, conn.target, conn.input
+        shown = str(conn)
         for name in (a, b):
             if name not in system.units:
                 raise ScenarioError(f"{where}: connection {shown!r}: no unit {name!r}; expected one of "

@@ -141,6 +141,7 @@ def test_a_bad_connection_is_one_clear_line_and_exit_2(tmp_path, capsys, connect
     assert main(["run", str(bad_system(tmp_path, GOOD + [connection])), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert expected in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert f"{tmp_path / 'bad_system.yaml'}: key 'system.connections': connection" in err
     assert not out.exists()
 
 
@@ -225,3 +226,37 @@ def test_fmpys_ssp_runner_runs_the_export_with_its_parameter_values(exported):
     assert np.mean(result["wing.thrust"][keep]) == pytest.approx(np.mean(direct.thrust.values[401:1201]), rel=0.01)
     assert np.std(result["hull.heave"][keep]) == pytest.approx(np.std(direct.heave.values[401:1201]), rel=0.01)
     assert np.max(np.abs(result["controller.theta"])) == pytest.approx(float(np.abs(direct.theta).max()), rel=0.01)
+
+
+def test_a_foreign_fmu_with_a_variable_mapping_stands_in_for_the_hull(tmp_path):
+    """The PrescribedMotion FMU in the hull's role (its heave mapped to the system's name hull_heave) drives a
+    built-in wing in calm water; the wing's forces equal the wing model stepped in-process on the same motion."""
+    from flapfoil.models.tank import HarmonicMotion
+    from flapfoil.models.wing import WingKinematics
+    from flapfoil.orchestrator.fmu_cache import ensure_fmu
+
+    motion = {"heave_amplitude": 0.4, "frequency": 1.1, "pitch_amplitude": 0.05, "phase": 1.5707963267948966}
+    path = tmp_path / "prescribed_hull.yaml"
+    path.write_text(
+        f"extends: {SCENARIOS / 'paper_ss5_10p6kn.yaml'}\nsea: {{kind: calm}}\n"
+        "simulation: {duration: 20, compare_without_wing: false}\nsystem:\n  units:\n"
+        f"    hull: {{fmu: {ensure_fmu('prescribed_motion')[0]}, role: hull, variables: {{hull_heave: heave}},\n"
+        f"            parameters: {json.dumps(motion)}}}\n"
+        "    wing: {kind: wing}\n  connections:\n    - hull.hull_heave -> wing.heave\n    - hull -> wing\n")
+    scenario = load_scenario(path)
+    sim = CoSimulation(scenario, check_against_hull(scenario))
+    record = sim.run()
+    assert not record.failed, record.failed
+    assert "hull.hull_heave" in record.columns and sim.run(with_wing=False).columns.keys() >= {"hull.hull_heave"}
+    wing, h = sim.model_wing(), scenario.simulation.step
+    law = HarmonicMotion(motion["heave_amplitude"], motion["frequency"], motion["pitch_amplitude"], motion["phase"])
+    theta_prev, rate_prev, force = law.at(0.0)["theta"], 0.0, []
+    for k in range(1, record.time.size):
+        m = law.at(k * h)
+        rate = (m["theta"] - theta_prev) / h  # the Wing FMU's backward differences of its theta input
+        kin = WingKinematics(m["heave"], 0.0, m["heave_velocity"], 0.0, m["theta"], rate, 0.0,
+                             m["heave_acceleration"], 0.0, (rate - rate_prev) / h)
+        force.append(wing.forces(kin)["heave_force"])
+        theta_prev, rate_prev = m["theta"], rate
+    np.testing.assert_allclose(record.columns["wing.heave_force"][1:], force, rtol=1e-12, atol=1e-9)
+    assert np.abs(force).max() > 1e3
