@@ -385,9 +385,12 @@ def cmd_compare(args):
 def cmd_scenario_check(args):
     from .scenario import check_against_hull, load_scenario
 
-    scenario = load_scenario(args.file, args.set or ())
-    check_against_hull(scenario, args.file)
-    print(f"{args.file}: ok ({scenario.name}, digest {scenario.digest()})")
+    from .master import CoSimulation
+
+    scenario = _load_run_input(args.file, args.set or ())
+    sim = CoSimulation(scenario, check_against_hull(scenario, args.file), source=args.file)
+    order = sim.plan(sim.system)[2]  # the system's units and connections, checked against the FMUs
+    print(f"{args.file}: ok ({scenario.name}, digest {scenario.digest()}; step order {' -> '.join(order.units)})")
     return 0
 
 

@@ -77,6 +77,12 @@ def system_of(scenario: Scenario, source="scenario"):
         return plans[unit].interface[var].name
 
     conns = [(c.source, fmu_name(c.source, c.output), c.target, fmu_name(c.target, c.input)) for c in connections]
+    targets = [(b, vb) for _, _, b, vb in conns]
+    summed = sorted({f"{b}.{vb}" for b, vb in targets if targets.count((b, vb)) > 1})
+    if summed:  # one connection per input in both formats; a sum needs a function unit this export lacks
+        raise ScenarioError(f"{source}: the system sums several outputs into {', '.join(summed)}; OSP and SSP "
+                            "connect one output to an input (a sum needs a function block, not written here); "
+                            "expected a system with one source per input")
     return units, conns, scenario.simulation.step
 
 
