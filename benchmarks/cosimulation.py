@@ -150,6 +150,13 @@ def main(argv=None):
           f"{wall:.1f} s wall, {args.duration / wall:.0f} x real time, {1e6 * wall / n:.1f} us per step "
           f"(median of {len(walls)}; runs: {', '.join(f'{args.duration / w:.0f} x' for w in walls)})")
 
+    b = bridge_costs(sim)
+    empty = b["empty Python call"]
+    print("pythonfmu's bridge, the controller FMU, us per call (each timed through a Python lambda, "
+          f"{empty:.2f} us, subtracted): " + ", ".join(
+              f"{name} {b[name] - empty:.2f} (slave's own method {b['slave.' + py] - empty:.2f})"
+              for name, py in (("setReal", "set_real"), ("doStep", "do_step"), ("getReal", "get_real"))))
+
     spent, restore = timed_fmi_calls()
     rec2 = sim.run()
     restore()
@@ -212,6 +219,45 @@ def main(argv=None):
             results[workers] = time.perf_counter() - t0
         print(f"sweep of {args.sweep_cases} cases x {args.sweep_duration:.0f} s: 1 worker {results[1]:.1f} s, "
               f"2 workers {results[2]:.1f} s, speed-up {results[1] / results[2]:.2f} (on {os.cpu_count()} cores)")
+
+
+
+def bridge_costs(sim, calls=20000):
+    """Per-call cost of pythonfmu's C bridge: the controller FMU's setReal, doStep and getReal through the
+    ctypes path the master uses, against the same slave's Python methods called directly (in this process:
+    pythonfmu runs the slave here).  The difference is what the binary adds per call (lists of value
+    references and values, the method called by name, the log queue fetched and cleared)."""
+    import gc
+
+    plans, _, _ = sim.plan(sim.system)
+    p = plans["controller"]
+    unit = master.FMUUnit("controller", p.fmu, p.unzip, p.inputs, p.outputs)
+    unit.instantiate()
+    try:
+        unit.set_parameters(p.parameters)
+        unit.exit_initialization()
+        slave = next(o for o in gc.get_objects() if type(o).__name__ == "PitchController"
+                     and getattr(o, "instance_name", None) == "controller")
+        in_vrs, out_vrs = list(unit._in_vr), list(unit._out_vr)
+        values = [0.1, 0.01, 0.2, 0.02]
+        for i, v in enumerate(values):
+            unit._in_val[i] = v
+        c, h = unit._c, sim.scenario.simulation.step
+        timings = {}
+        for label, fn in (("setReal", lambda: unit._set_real(c, unit._in_vr, unit._n_in, unit._in_val)),
+                          ("doStep", lambda: unit._do_step(c, 0.0, h, 1)),
+                          ("getReal", lambda: unit._get_real(c, unit._out_vr, unit._n_out, unit._out_val)),
+                          ("slave.set_real", lambda: slave.set_real(in_vrs, values)),
+                          ("slave.do_step", lambda: slave.do_step(0.0, h)),
+                          ("slave.get_real", lambda: slave.get_real(out_vrs)),
+                          ("empty Python call", lambda: None)):
+            t0 = time.perf_counter()
+            for _ in range(calls):
+                fn()
+            timings[label] = 1e6 * (time.perf_counter() - t0) / calls
+        return timings
+    finally:
+        unit.close()
 
 
 if __name__ == "__main__":

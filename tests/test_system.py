@@ -260,3 +260,18 @@ def test_a_foreign_fmu_with_a_variable_mapping_stands_in_for_the_hull(tmp_path):
         theta_prev, rate_prev = m["theta"], rate
     np.testing.assert_allclose(record.columns["wing.heave_force"][1:], force, rtol=1e-12, atol=1e-9)
     assert np.abs(force).max() > 1e3
+
+
+def test_a_two_foil_run_resumed_from_its_checkpoint_equals_the_uninterrupted_run(tmp_path):
+    from flapfoil.orchestrator.master import Checkpoint
+
+    scenario = load_scenario(SCENARIOS / "two_foils_10p6kn.yaml", ["simulation.duration=6"])
+    sim = CoSimulation(scenario, check_against_hull(scenario))
+    whole = sim.run()
+    checkpoint = Checkpoint(tmp_path / "checkpoint.npz", scenario.digest())
+    sim.run(duration=4.0, checkpoint=checkpoint, checkpoint_every=2.0)  # the last checkpoint: t = 2 s
+    resumed = sim.run(resume=checkpoint)
+    assert not whole.failed and not resumed.failed
+    assert resumed.columns.keys() == whole.columns.keys() and "wing_aft.thrust" in whole.columns
+    for k in whole.columns:
+        np.testing.assert_array_equal(resumed.columns[k], whole.columns[k], err_msg=k)
