@@ -407,7 +407,7 @@ class CoSimulation:
                 label = f"{system.source}: unit {name!r}: FMU {str(unit.fmu)!r}"
                 md = foreign.model_description(unit.fmu, label)
                 foreign.check_mapping(md, unit.variables, label)
-                fmu, unzip, cleanup = Path(unit.fmu), Path(extract(str(unit.fmu))), True
+                fmu, unzip, cleanup = Path(unit.fmu), None, True  # extracted for the run only (_units)
             else:
                 fmu, unzip = ensure_fmu(unit.kind, (self.scenario.ship.hull,) if unit.kind == "hull" else
                                         ("paper_ship",), self.cache_root)
@@ -455,9 +455,10 @@ class CoSimulation:
         units = {}
         for name, p in plans.items():
             mapping = dict(p.unit.variables)
-            u = FMUUnit(name, p.fmu, p.unzip, p.inputs, p.outputs, role_names=mapping)
+            unzip = Path(extract(str(p.fmu))) if p.cleanup else p.unzip
+            u = FMUUnit(name, p.fmu, unzip, p.inputs, p.outputs, role_names=mapping)
             if p.cleanup:
-                u.cleanup_dir = p.unzip  # extracted for this run only
+                u.cleanup_dir = unzip  # extracted for this run only
             units[name] = u
         return units
 
@@ -613,7 +614,10 @@ class _Gather:
 def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where):
     """The step loop for this graph, generated as Python source: each unit's calls straight to its FMU's C
     functions with its preallocated buffers, in the derived order (what the hand-written loop did for
-    three units, for any graph).  ``where`` gets the unit index and the step when something raises."""
+    three units, for any graph).  ``where`` gets the unit index (or the label of the work in hand) and the
+    step when something raises; any exception, KeyboardInterrupt included, leaves the loop after that.
+    Per-step checks (the finite bus today) go after the record's row; work every few steps (progress,
+    checkpoints) in ``events``, called when the step reaches the one it last returned."""
     ns = {"take": bus.take, "row": bus, "data": data, "isfinite": math.isfinite, "ones": np.ones(bus.size),
           "check_finite": check_finite, "events": events, "where": where}
     gather, setr, step, getr = [], [], [], []
