@@ -10,12 +10,26 @@ wing_vertical_velocity (the last from the wing's previous step).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from fmpy import read_model_description
 
 from .scenario import ScenarioError
-from .system import CONTROLLER_ROLES, Variable
+
+#: what a controller may measure (the roles of a controller FMU the user brings)
+CONTROLLER_ROLES = ("heave", "pitch", "heave_velocity", "pitch_velocity", "speed", "wing_vertical_velocity")
+
+
+@dataclass
+class Variable:
+    """What the master needs to know of a unit's variable (from its model description)."""
+
+    name: str  # the FMU's own name
+    causality: str
+    type: str
+    unit: str | None
+    start: object = None
 
 
 def model_description(path, label):

@@ -22,6 +22,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
+from .foreign import CONTROLLER_ROLES, controller_inputs
 from .scenario import ScenarioError
 
 #: the built-in unit kinds and the FMU each one is (fmus/build.py UNITS)
@@ -40,8 +41,6 @@ RECORDED = {
 }
 
 HULL_MOTIONS = RECORDED["hull"][:6]
-#: what a controller may measure (the roles of a controller FMU the user brings)
-CONTROLLER_ROLES = ("heave", "pitch", "heave_velocity", "pitch_velocity", "speed", "wing_vertical_velocity")
 
 
 @dataclass(frozen=True)
@@ -118,17 +117,6 @@ def parse_connection(text, where):
     if (va is None) != (vb is None):
         raise ScenarioError(f"{where}: connection {text!r}: name a variable at both ends or at neither")
     return a, va, b, vb
-
-
-@dataclass
-class Variable:
-    """What the master needs to know of a unit's variable (from its model description)."""
-
-    name: str  # the FMU's own name
-    causality: str
-    type: str
-    unit: str | None
-    start: object = None
 
 
 def expand_connections(system: System, interfaces: dict):
@@ -238,8 +226,6 @@ def ship_system(scenario, source="scenario") -> System:
         units["controller"] = Unit("controller", "controller")
         measured = CONTROLLER_ROLES[:4]  # the speed is a constant: a parameter (the input's value)
     else:
-        from .foreign import controller_inputs
-
         units["controller"] = Unit("controller", "fmu", fmu=fmu.path, parameters=dict(fmu.parameters),
                                    variables=dict(fmu.variables), role="controller")
         measured = [r for r in controller_inputs(fmu) if r != "speed"]
