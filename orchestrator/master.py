@@ -70,6 +70,23 @@ class FMIStatusError(RuntimeError):
 _ABANDONED = []
 
 
+def _forget_stale_embedded_modules():
+    """Drop flapfoil FMUs' embedded modules whose files are gone from sys.modules.
+
+    All pythonfmu FMUs in a process share sys.modules, and an FMU's embedded package (same content hash,
+    same name) is imported once, from the first extraction that ran it.  If that extraction was another
+    master's temporary folder (libcosim's, removed after its run), the module's data files (the airfoil
+    tables the wing reads at initialisation) are gone with it: the next instance imports afresh from its
+    own resources instead.  Instances already running keep the module objects they hold.
+    """
+    import sys
+
+    for name, module in list(sys.modules.items()):
+        path = getattr(module, "__file__", None)
+        if name.startswith("flapfoil_") and path and not os.path.exists(path):
+            del sys.modules[name]
+
+
 class FMUUnit:
     """One FMU instance with batched, preallocated setReal/getReal (a thin layer over fmpy's FMI calls)."""
 
@@ -120,6 +137,8 @@ class FMUUnit:
         self._callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self._callbacks.freeMemory = defaultCallbacks.freeMemory
         os.environ[MASTER_LOGS] = "1"  # flapfoil's slaves need not also print their failures to stderr
+        if self.runs_python():
+            _forget_stale_embedded_modules()
         self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.instantiated = True
         self.worst_status = 0

@@ -275,3 +275,29 @@ def test_a_two_foil_run_resumed_from_its_checkpoint_equals_the_uninterrupted_run
     assert resumed.columns.keys() == whole.columns.keys() and "wing_aft.thrust" in whole.columns
     for k in whole.columns:
         np.testing.assert_array_equal(resumed.columns[k], whole.columns[k], err_msg=k)
+
+
+def test_an_fmu_whose_embedded_modules_came_from_a_removed_extraction_still_initialises(tmp_path):
+    """pythonfmu FMUs share sys.modules: after another master ran the Wing FMU from a temporary extraction
+    and removed it (libcosim does), the master's wing must not read its airfoil tables from the gone folder."""
+    import shutil
+    import zipfile
+
+    from flapfoil.orchestrator.fmu_cache import ensure_fmu
+    from flapfoil.orchestrator.master import FMUUnit
+
+    fmu, _ = ensure_fmu("wing")
+    for name in [m for m in sys.modules if m.startswith("flapfoil_wing_")]:
+        del sys.modules[name]  # as in a fresh process
+    elsewhere = tmp_path / "other_master"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(elsewhere)
+    unit = FMUUnit("wing", fmu, elsewhere)
+    unit.instantiate()
+    unit.set_parameters({"lift_model": 1})
+    unit.exit_initialization()
+    unit.close()
+    shutil.rmtree(elsewhere)
+    scenario = load_scenario(SCENARIOS / "paper_ss5_10p6kn_stall.yaml", ["simulation.duration=1"])
+    record = CoSimulation(scenario, check_against_hull(scenario)).run()
+    assert not record.failed, record.failed
