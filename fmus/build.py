@@ -6,7 +6,8 @@ pythonfmu puts every FMU's resources on one ``sys.path`` and all FMUs in a
 process share ``sys.modules``, so two FMUs built from different code must
 not share a module name, and nothing may be called plain ``models``.
 
-After pythonfmu writes the archive, the model description is completed:
+After pythonfmu writes the archive, its linux64 library is fixed (it frees its interpreter
+state twice at process exit: :mod:`pythonfmu_fix`) and the model description is completed:
 units (pythonfmu has none), ``<InitialUnknowns>`` (pythonfmu omits it, which
 ``fmpy.validate_fmu`` reports), output dependencies (the hull has no direct
 feedthrough), and the generation tool.  FMUs are built with
@@ -56,7 +57,9 @@ def source_hash(spec: UnitSpec, models_dir=MODELS_DIR, fmus_dir=FMUS_DIR) -> str
     """Content hash of everything whose code runs inside the FMU."""
     h = hashlib.sha256()
     data = [Path(models_dir) / f for m in spec.models for f in DATA_FILES.get(m, ())]
-    for path in [Path(fmus_dir) / spec.template, Path(fmus_dir) / "fmu_support.py"] + \
+    # pythonfmu_fix.py: the fix applied to pythonfmu's library in the FMU (an FMU built without it is stale)
+    for path in [Path(fmus_dir) / spec.template, Path(fmus_dir) / "fmu_support.py",
+                 Path(fmus_dir) / "pythonfmu_fix.py"] + \
             [Path(models_dir) / m for m in spec.models] + data:
         h.update(path.name.encode())
         h.update(path.read_bytes())
@@ -148,6 +151,8 @@ def _forget_modules(package):
 def _complete_model_description(src_fmu: Path, dst_fmu: Path, spec: UnitSpec, digest: str):
     import importlib
 
+    from . import pythonfmu_fix
+
     support = importlib.import_module("flapfoil.fmus.fmu_support")
     with zipfile.ZipFile(src_fmu) as zin:
         md = ET.fromstring(zin.read("modelDescription.xml"))
@@ -189,6 +194,8 @@ def _complete_model_description(src_fmu: Path, dst_fmu: Path, spec: UnitSpec, di
         with zipfile.ZipFile(tmp_dst, "w", zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():
                 data = buf.getvalue() if item.filename == "modelDescription.xml" else zin.read(item.filename)
+                if pythonfmu_fix.is_linux_library(item.filename):
+                    data = pythonfmu_fix.patch_library(data)  # its double release at exit (see pythonfmu_fix)
                 zout.writestr(item.filename, data)
     tmp_dst.replace(dst_fmu)
 

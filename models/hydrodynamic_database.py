@@ -78,9 +78,9 @@ def _body_with_lid(hull: Hull):
 def _progress(total, enabled, desc):
     if not enabled:
         return None
-    from tqdm import tqdm
+    from flapfoil.progress import progress_bar
 
-    return tqdm(total=total, desc=desc, unit="problem")
+    return progress_bar(total, desc, "problems")
 
 
 def _solve(problems, bar):

@@ -24,14 +24,34 @@ WIGLEY_LENGTH = 3.0
 WIGLEY_VOLUME = 0.0780  # m^3, Journee's nominal displacement used in his non-dimensionalisation
 
 
+#: the repository checkout this module runs from (an editable install); for an installed package, a folder
+#: without the project's pyproject.toml
+CHECKOUT = Path(__file__).resolve().parents[1]
+
+
+def _shared_data_candidates():
+    """Where the project's published data may be: ``shared/data`` beside the checkout, then beside the
+    working folder or any folder above it (a session's layout: the checkout and ``shared/`` side by side)."""
+    out = []
+    if (CHECKOUT / "pyproject.toml").is_file():
+        out.append(CHECKOUT.parent / "shared" / "data")
+    for folder in (Path.cwd(), *Path.cwd().parents):
+        out.append(folder / "shared" / "data")
+    return list(dict.fromkeys(out))
+
+
 def shared_data_dir() -> Path:
-    """$FLAPFOIL_SHARED_DATA, else ``shared/data`` beside the checkout, else ``../shared/data`` from here."""
+    """$FLAPFOIL_SHARED_DATA, else the first of :func:`_shared_data_candidates` that exists."""
     import os
 
     if os.environ.get("FLAPFOIL_SHARED_DATA"):
         return Path(os.environ["FLAPFOIL_SHARED_DATA"])
-    beside_checkout = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-    return beside_checkout if beside_checkout.is_dir() else Path.cwd().parent / "shared" / "data"
+    candidates = _shared_data_candidates()
+    found = next((c for c in candidates if c.is_dir()), None)
+    if found is None:
+        raise FileNotFoundError(f"published data: no shared/data folder; looked in {', '.join(map(str, candidates))}; "
+                                "give --data-dir or FLAPFOIL_SHARED_DATA")
+    return found
 
 
 def read_table(name, data_dir=None):

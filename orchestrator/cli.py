@@ -55,8 +55,8 @@ def _parse_list(text, name):
 
 def cmd_hydro_build(args):
     from flapfoil.models.constants import KNOT, speed_from_froude
-    from flapfoil.models.hydrodynamic_database import (build_database, default_database_path, default_speeds,
-                                                       default_wave_frequencies, save_database)
+    from flapfoil.models.hydrodynamic_database import (build_database, default_speeds, default_wave_frequencies,
+                                                       save_database)
     from flapfoil.models.hull_geometry import load_hull
 
     hull = load_hull(args.hull)
@@ -67,7 +67,9 @@ def cmd_hydro_build(args):
     else:
         speeds = default_speeds(hull.length)
     omegas = default_wave_frequencies(hull.length, args.n_omega)
-    out = Path(args.out) if args.out else default_database_path(hull.name)
+    # the working folder, not the installed package's models/data (regenerating the committed database
+    # takes an explicit --out models/data/paper_ship_hydrodynamics.nc)
+    out = Path(args.out) if args.out else Path(f"{hull.name}_hydrodynamics.nc")
     ds = build_database(hull, omegas, speeds, treatment=args.treatment, progress=not args.quiet)
     save_database(ds, out)
     print(f"wrote {out} ({len(speeds)} speeds x {len(omegas)} frequencies, {hull.mesh.nb_faces} panels, "
@@ -81,8 +83,20 @@ def cmd_rao(args):
 
     from .plots import plot_raos
 
-    hull = _hull(args)
-    db = _database_for(hull, args.database)
+    if args.database:
+        # the database is the hull: its length, not the default ship's, sets the Froude numbers
+        from flapfoil.models.hydrodynamic_database import load_database
+
+        try:
+            db = load_database(args.database)
+        except (FileNotFoundError, ValueError) as err:
+            raise UserError(f"--database {args.database}: {err}") from None
+        length = float(db.dataset.attrs["length_m"]) if "length_m" in db.dataset.attrs else _hull(args).length
+        hull_name = str(db.dataset.attrs.get("hull", Path(args.database).stem))
+    else:
+        hull = _hull(args)
+        db = _database_for(hull)
+        length, hull_name = hull.length, hull.name
     speeds = db.speeds
     if args.speeds_kn:
         from flapfoil.models.constants import KNOT
@@ -98,7 +112,7 @@ def cmd_rao(args):
         wanted = _parse_list(args.froude, "froude")
         chosen = []
         for fn in wanted:
-            fns = np.array([froude_number(u, hull.length) for u in speeds])
+            fns = np.array([froude_number(u, length) for u in speeds])
             i = int(np.argmin(np.abs(fns - fn)))
             if abs(fns[i] - fn) > 0.01:
                 raise UserError(f"--froude {fn}: no stored speed within 0.01; the database has Fn = "
@@ -108,9 +122,9 @@ def cmd_rao(args):
         chosen = speeds
     # A, B and F_exc are smooth in omega: evaluate the RAOs on a fine grid inside the database's range
     w = db.omega
-    fine = np.sqrt(2 * np.pi * GRAVITY / (np.linspace(0.3, 3.5, 321) * hull.length))
+    fine = np.sqrt(2 * np.pi * GRAVITY / (np.linspace(0.3, 3.5, 321) * length))
     fine = np.sort(fine[(fine >= w[0]) & (fine <= w[-1])])
-    raos = [response_amplitude_operators(db, u, fine, length=hull.length) for u in chosen]
+    raos = [response_amplitude_operators(db, u, fine, length=length) for u in chosen]
     overlay = None
     if args.wing:
         from flapfoil.models.coupled_frequency_domain import coupled_raos
@@ -120,7 +134,7 @@ def cmd_rao(args):
         overlay = [coupled_raos(db, _paper_wing(db, u), args.feathering, fine) for u in chosen]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    title = f"{hull.name}: head-sea RAOs ({db.dataset.attrs.get('forward_speed_treatment', '')} speed treatment)"
+    title = f"{hull_name}: head-sea RAOs ({db.dataset.attrs.get('forward_speed_treatment', '')} speed treatment)"
     if args.wing:
         title += f", dashed: with the paper's wing, w = {args.feathering:g}"
     png = plot_raos(raos, out / "rao.png", title=title, overlay=overlay,
@@ -299,10 +313,21 @@ def cmd_run(args):
     from .scenario import load_scenario, scenario_from_dict
 
     if args.resume:
+        # the run continues as it started: its scenario, its folder
+        given = [name for name, value in (("a scenario file", args.scenario), ("--set", args.set),
+                                           ("--out", args.out), ("--overwrite", args.overwrite)) if value]
+        if given:
+            raise UserError(f"--resume {args.resume}: {' and '.join(given)} cannot be given with it (a resumed run "
+                            f"continues with the scenario and the folder it started with); expected only "
+                            f"--resume DIR [--checkpoint-every S] [--quiet]")
         folder = Path(args.resume)
         if not (folder / CHECKPOINT).is_file() or not (folder / "scenario.json").is_file():
             raise UserError(f"--resume {folder}: no checkpoint of a run there (expected {CHECKPOINT} and scenario.json)")
-        scenario = scenario_from_dict(json.loads((folder / "scenario.json").read_text()), str(folder / "scenario.json"))
+        try:
+            data = json.loads((folder / "scenario.json").read_text())
+        except ValueError as err:
+            raise UserError(f"--resume {folder}: scenario.json is unreadable ({err})") from None
+        scenario = scenario_from_dict(data, str(folder / "scenario.json"))
         out = folder
     else:
         if not args.scenario:
@@ -312,22 +337,19 @@ def cmd_run(args):
     every = _seconds(args.checkpoint_every) if args.checkpoint_every else None
     if every is not None and every <= 0:
         raise UserError(f"--checkpoint-every {args.checkpoint_every}: expected a positive time")
-    if every is not None:
-        from .run import default_output_dir
-        from .results import _atomic_write
-        from .scenario import check_against_hull
-
-        check_against_hull(scenario, args.scenario)
-        target = Path(out) if out else default_output_dir(scenario)
-        _atomic_write(target / "scenario.json", lambda p: p.write_text(json.dumps(scenario.model_dump(mode="json"))))
-        out = target
+    if args.resume and every is None:
+        every = 600.0  # a resumed run goes on saving its checkpoint
     summary, _, out = run_scenario(scenario, out, progress=not args.quiet, source=args.scenario or args.resume,
-                                   checkpoint_every=every, resume=bool(args.resume))
+                                   checkpoint_every=every, resume=bool(args.resume), overwrite=args.overwrite)
     _print_summary(summary)
     names = [n for n in ("timeseries.nc", "summary.json", "timeseries.png", "spectra.png", "thrust_histogram.png")
              if (Path(out) / n).is_file()]
     print(f"results in {out}/: {', '.join(names)}")
-    return 0 if summary["status"] == "ok" else 1
+    return {"ok": 0, "interrupted": EXIT_INTERRUPTED}.get(summary["status"], 1)
+
+
+#: the shell's status for a process stopped by SIGINT (128 + 2)
+EXIT_INTERRUPTED = 130
 
 
 SUMMARY_KEYS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max_N", "heave_significant_m",
@@ -360,6 +382,10 @@ def cmd_compare(args):
             summaries.append(run_scenario(scenario, progress=not args.quiet, source=item)[0])
     width = max(14, *(len(s["scenario"]) for s in summaries))
     print(f"{'':<36}" + "".join(f"{s['scenario']:>{width + 2}}" for s in summaries))
+    # a partial (failed, interrupted) run beside a whole one: its status and how far it got, first
+    print(f"{'status':<36}" + "".join(f"{s.get('status', '?'):>{width + 2}}" for s in summaries))
+    print(f"{'simulated_time_s':<36}" + "".join(f"{s.get('simulated_time_s', float('nan')):>{width + 2}.6g}"
+                                                for s in summaries))
     for k in SUMMARY_KEYS:
         if any(k in s and s[k] is not None for s in summaries):
             cells = "".join(f"{s[k]:>{width + 2}.5g}" if s.get(k) is not None else f"{'-':>{width + 2}}"
@@ -380,14 +406,26 @@ def cmd_scenario_check(args):
 def cmd_sweep(args):
     from .sweep import run_sweep
 
-    ds, summaries, executed = run_sweep(args.sweep, workers=args.workers, scheduler=args.scheduler,
-                                        progress=not args.quiet, out_dir=args.out)
-    failed = [s for s in summaries if s.get("status") != "ok"]
-    print(f"{len(summaries)} cases ({executed} run now, {len(summaries) - executed} already complete), "
-          f"{len(failed)} failed")
+    from .sweep import SweepInterrupted
+
+    try:
+        ds, summaries, executed = run_sweep(args.sweep, workers=args.workers, scheduler=args.scheduler,
+                                            progress=not args.quiet, out_dir=args.out, overrides=args.set or (),
+                                            retry_failed=args.retry_failed)
+        interrupted = False
+    except SweepInterrupted as stop:
+        summaries, executed, interrupted = stop.summaries, stop.executed, True
+    failed = [s for s in summaries if s.get("status") == "failed"]
+    cut = [s for s in summaries if s.get("status") == "interrupted"]
+    print(f"{len(summaries)} cases ({executed} to run now, {len(summaries) - executed} already complete"
+          f"{'' if args.retry_failed else ' or failed before'}), {len(failed)} failed"
+          + (f", {len(cut)} interrupted" if cut else ""))
     for s in failed:
         print(f"  case {s['case_id']} {s['values']}: {s.get('reason', '')}")
     print(f"wrote sweep.nc, sweep.csv and sweep.png in {args.out or 'the sweep output folder'}")
+    if interrupted:
+        print("interrupted by the user: run the same command again to resume (the interrupted cases run then)")
+        return EXIT_INTERRUPTED
     return 0 if not failed else 1
 
 
@@ -418,19 +456,23 @@ def cmd_export(args):
     return 0
 
 
+HULL_HELP = ("built-in hull (paper_ship, wigley_III, wigley_IV) or a mesh file Capytaine reads "
+             "(default paper_ship)")
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="flapfoil", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
     hull = sub.add_parser("hull", help="hull geometry and hydrostatics").add_subparsers(dest="hull_command", required=True)
     info = hull.add_parser("info", help="hydrostatics of a hull computed from its mesh")
-    info.add_argument("--hull", default=None, help="built-in hull name (paper_ship, wigley_III, wigley_IV) or mesh file")
+    info.add_argument("--hull", default=None, help=HULL_HELP)
     info.add_argument("--json", action="store_true", help="print JSON with SI keys")
     info.set_defaults(func=cmd_hull_info)
 
     fit = hull.add_parser("fit", help="state-space fit of the radiation memory at one speed (JSON + PNG)")
-    fit.add_argument("--hull", default=None)
-    fit.add_argument("--database", default=None)
+    fit.add_argument("--hull", default=None, help=HULL_HELP)
+    fit.add_argument("--database", default=None, help="NetCDF database (default: the hull's committed one)")
     fit.add_argument("--speed-kn", type=float, required=True, help="forward speed in knots (a database speed)")
     fit.add_argument("--tolerance", type=float, default=0.005, help="target relative fit error per entry")
     fit.add_argument("--out", default="results/fit", help="output directory")
@@ -458,24 +500,26 @@ def build_parser():
 
     hydro = sub.add_parser("hydro", help="hydrodynamic database").add_subparsers(dest="hydro_command", required=True)
     build = hydro.add_parser("build", help="solve the BEM problems (Capytaine) and write the NetCDF database")
-    build.add_argument("--hull", default=None)
+    build.add_argument("--hull", default=None, help=HULL_HELP)
     build.add_argument("--treatment", default="strip", choices=["strip", "capytaine"],
                        help="forward-speed treatment (default strip: see docs/hull_pipeline.md)")
     build.add_argument("--speeds-kn", default=None, help="comma-separated speeds in knots")
     build.add_argument("--froude", default=None, help="comma-separated Froude numbers")
     build.add_argument("--n-omega", type=int, default=80, help="number of wave frequencies")
-    build.add_argument("--out", default=None, help="NetCDF path (default: the hull's database in models/data/)")
+    build.add_argument("--out", default=None, help="NetCDF path (default: HULL_hydrodynamics.nc in the working folder)")
     build.add_argument("--quiet", action="store_true", help="no progress bar")
     build.set_defaults(func=cmd_hydro_build)
 
     val = hydro.add_parser("validate", help="compare the BEM pipeline with Journee's Wigley experiments (Markdown)")
     val.add_argument("--n-length", type=int, default=40, help="panels along the half length")
     val.add_argument("--n-depth", type=int, default=8, help="panels down the draught")
-    val.add_argument("--data-dir", default=None, help="published data folder (default ../shared/data)")
+    val.add_argument("--data-dir", default=None,
+                     help="published data folder (default: $FLAPFOIL_SHARED_DATA, else shared/data beside the "
+                          "checkout, else beside the working folder or a folder above it)")
     val.set_defaults(func=cmd_hydro_validate)
 
     rao = sub.add_parser("rao", help="frequency-domain heave and pitch RAOs: PNG like the paper's Fig. 2 and a CSV")
-    rao.add_argument("--hull", default=None)
+    rao.add_argument("--hull", default=None, help=HULL_HELP + "; ignored with --database")
     rao.add_argument("--database", default=None, help="NetCDF database (default: the hull's committed one)")
     rao.add_argument("--froude", default="0,0.1,0.2,0.25,0.3", help="comma-separated Froude numbers to plot")
     rao.add_argument("--speeds-kn", default=None, help="comma-separated database speeds in knots (instead of --froude)")
@@ -507,6 +551,8 @@ def build_parser():
     run.add_argument("--resume", default=None, metavar="DIR", help="continue a killed run from its checkpoint")
     run.add_argument("--out", default=None, help="output directory (default: output.directory or results/NAME)")
     run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key, e.g. sea.hs=3")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace the results of another run in the output folder (refused otherwise)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
 
@@ -521,6 +567,10 @@ def build_parser():
     sw.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
     sw.add_argument("--scheduler", default=None, help="address of an existing dask.distributed scheduler")
     sw.add_argument("--out", default=None, help="output folder (default: the sweep file's output)")
+    sw.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="override a key of the base scenario (after the sweep file's set:), e.g. simulation.duration=600")
+    sw.add_argument("--retry-failed", action=argparse.BooleanOptionalAction, default=True,
+                    help="run again the cases that failed before (default); --no-retry-failed keeps their failure")
     sw.add_argument("--quiet", action="store_true")
     sw.set_defaults(func=cmd_sweep)
 

@@ -54,7 +54,19 @@ def controller_unit(spec, roles):
         var = variables.get(key)
         if var is None or var.causality not in ("parameter", "input"):
             raise ScenarioError(f"{label}: key 'controller.fmu.parameters.{key}': the FMU has no parameter {key!r}")
-    unzip = extract(str(path))
+    # extracted for this run only, where a pythonfmu FMU can find its code (an ASCII path: see fmu_cache)
+    import tempfile
+
+    from .fmu_cache import extraction_root
+
+    try:
+        root = extraction_root(tempfile.gettempdir())
+    except ValueError as err:
+        raise ScenarioError(f"{label}: {err}") from None
+    unzip = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="flapfoil-controller-", dir=root))
+    from flapfoil.fmus.pythonfmu_fix import patch_extracted_fmu
+
+    patch_extracted_fmu(unzip)  # a pythonfmu FMU's double release at exit, in this copy (see pythonfmu_fix)
     names = {r: n for r, n in used}
     names["theta"] = theta
     unit = FMUUnit("controller", path, unzip, [r for r, _ in used], ["theta"], role_names=names)

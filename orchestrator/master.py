@@ -31,6 +31,7 @@ from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
 
 
+from .lifecycle import InterruptGuard, Progress as _ProgressBar, RunInterrupted, UnitTimeout, UnitWatchdog
 from .scenario import Scenario, ScenarioError
 
 SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}
@@ -262,6 +263,11 @@ class RunRecord:
     wall_time: float = 0.0
     failed: str = ""
     steps_done: int = 0
+    interrupted: bool = False  # Ctrl-C: ``failed`` says when; the partial record is kept
+
+    @property
+    def status(self):
+        return "interrupted" if self.interrupted else "failed" if self.failed else "ok"
 
 
 class CoSimulation:
@@ -392,6 +398,8 @@ class CoSimulation:
         t = 0.0
         current = "hull"
         steps_done = 0
+        guard = InterruptGuard().__enter__()
+        watchdog = UnitWatchdog(s.unit_timeout).__enter__() if s.unit_timeout else None
         try:
             for u in units.values():
                 current = u.name
@@ -432,6 +440,11 @@ class CoSimulation:
                 ctl_step, ctl_pull, ctl_push, ctl_in = ctl.step, ctl.pull, ctl.push, ctl.inputs
                 wing_step, wing_pull, wing_push, wing_in = wing.step, wing.pull, wing.push, wing.inputs
                 hull_in, take = hull.inputs, bus.take
+            if watchdog is not None:  # simulation.unit_timeout: each unit's step timed (only then)
+                hull_step = watchdog.wrap("hull", hull_step)
+                if with_wing:
+                    ctl_step, wing_step = watchdog.wrap("controller", ctl_step), watchdog.wrap("wing", wing_step)
+            check_at = start + 1
             gauss_seidel = with_wing and not jacobi
             record_row, ones = bus[:nrec], np.ones(nrec + 1)
             for k in range(start, n):
@@ -483,8 +496,10 @@ class CoSimulation:
                 steps_done = k + 1
                 if not math.isfinite(bus.dot(ones)):  # NaN or inf anywhere on the bus: find it and stop
                     self._check_finite(data, k + 1, names, t + h)
-                if (k + 1) % 20 == 0:
-                    bar.update(t + h, time.perf_counter() - t_wall)
+                if k + 1 >= check_at:  # by wall clock, from the first step: progress, and Ctrl-C
+                    check_at = bar.update(k + 1, t + h)
+                    if guard.interrupted:
+                        raise RunInterrupted
                 if checkpoint is not None and (k + 1) % checkpoint_steps == 0 and k + 1 < n:
                     current = "checkpoint"
                     checkpoint.save(units, data, k + 1, names)
@@ -495,19 +510,36 @@ class CoSimulation:
         except CoSimulationError as err:
             record.failed = str(err)
             record.steps_done = int(round(err.time / h))
+        except (RunInterrupted, KeyboardInterrupt):  # Ctrl-C, seen between FMI calls: every unit is intact
+            record.interrupted = True
+            record.failed = f"interrupted by the user at t = {steps_done * h:.4f} s"
+            record.steps_done = steps_done
         except Exception as err:  # an FMI call failed: name the unit and the time, and pass on its own report
             unit = units.get(current)
             status = getattr(err, "status", None)
             if unit is not None and isinstance(status, int):
                 unit.worst_status = max(getattr(unit, "worst_status", 0), status)
             detail = "\n".join(unit.messages) if unit is not None and getattr(unit, "messages", None) else ""
-            record.failed = str(CoSimulationError(current, t, f"{type(err).__name__}: {err}"
-                                                  + (f"\n{detail}" if detail else "")))
+            if watchdog is not None and watchdog.fired is not None:
+                name, took = watchdog.fired
+                record.failed = str(CoSimulationError(
+                    name, t, f"no answer within simulation.unit_timeout = {s.unit_timeout:g} s of wall time: "
+                             f"stopped after {took:.2f} s ({type(err).__name__})"))
+            elif guard.interrupted and "KeyboardInterrupt" in f"{err}{detail}":
+                # a second Ctrl-C, raised inside a pythonfmu unit's Python code: that unit returned fatal
+                record.interrupted = True
+                record.failed = f"interrupted by the user at t = {steps_done * h:.4f} s"
+            else:
+                record.failed = str(CoSimulationError(current, t, f"{type(err).__name__}: {err}"
+                                                      + (f"\n{detail}" if detail else "")))
             record.steps_done = steps_done
         finally:
             bar.close()
+            if watchdog is not None:
+                watchdog.__exit__(None, None, None)
             for u in units.values():
                 u.close()
+            guard.__exit__(None, None, None)
         record.wall_time = time.perf_counter() - t_wall
         m = record.steps_done + 1
         record.time = record.time[:m]
@@ -533,11 +565,12 @@ class Checkpoint:
     def __init__(self, path, scenario_digest):
         self.path = Path(path)
         self.digest = scenario_digest
+        self._content = None
 
     def save(self, units, data, k, names):
         import json
-        import os
-        import tempfile
+
+        from .results import _atomic_write
 
         states = {}
         for name, u in units.items():
@@ -547,37 +580,49 @@ class Checkpoint:
             s = u.slave.getFMUstate()
             states[name] = np.frombuffer(bytes(u.slave.serializeFMUstate(s)), dtype=np.uint8)
             u.slave.freeFMUstate(s)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".checkpoint.", suffix=".npz", dir=self.path.parent)
-        os.close(fd)
-        try:
+
+        def write(tmp):
             with open(tmp, "wb") as fh:
                 np.savez(fh, data=data[: k + 1], step=np.array(k), names=np.array(names),
                          meta=np.array(json.dumps({"digest": self.digest, "units": list(states)})),
                          **{f"state_{n}": v for n, v in states.items()})
-            os.replace(tmp, self.path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+
+        _atomic_write(self.path, write)
 
     def exists(self):
         return self.path.is_file()
 
-    def restore(self, units, data, names):
+    def load(self):
+        """Read the whole checkpoint (before the run: an unreadable one is an error, not a unit's failure)."""
         import json
 
-        with np.load(self.path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            if meta["digest"] != self.digest:
-                raise ScenarioError(f"checkpoint {self.path}: made for another scenario (digest {meta['digest']}, "
-                                    f"this one {self.digest}); expected the scenario the run started with")
-            if list(z["names"]) != list(names):
-                raise ScenarioError(f"checkpoint {self.path}: recorded variables differ from this run's")
-            k = int(z["step"])
-            data[: k + 1] = z["data"]
-            for name, u in units.items():
-                blob = z[f"state_{name}"].tobytes()
-                u.slave.setFMUstate(u.slave.deSerializeFMUstate(blob))
+        try:
+            with np.load(self.path, allow_pickle=False) as z:
+                content = {key: z[key] for key in z.files}
+            meta = json.loads(str(content["meta"]))
+            units = meta["units"]
+            for name in units:
+                content[f"state_{name}"]
+            int(content["step"])
+        except Exception as err:
+            raise ScenarioError(f"checkpoint {self.path}: unreadable ({type(err).__name__}: {err}); nothing was run or "
+                                "written. Expected a checkpoint.npz written by `flapfoil run --checkpoint-every`: "
+                                "restore it, or remove it and start the run again") from None
+        if meta.get("digest") != self.digest:
+            raise ScenarioError(f"checkpoint {self.path}: made for another scenario (digest {meta.get('digest')}, "
+                                f"this one {self.digest}); expected the scenario the run started with")
+        self._content = content
+        return self
+
+    def restore(self, units, data, names):
+        z = self._content if self._content is not None else self.load()._content
+        if list(z["names"]) != list(names):
+            raise ScenarioError(f"checkpoint {self.path}: recorded variables differ from this run's")
+        k = int(z["step"])
+        data[: k + 1] = z["data"]
+        for name, u in units.items():
+            blob = z[f"state_{name}"].tobytes()
+            u.slave.setFMUstate(u.slave.deSerializeFMUstate(blob))
         row = data[k]
         hull = units["hull"]
         hull.outputs[:] = row[: hull.outputs.size]
@@ -585,26 +630,3 @@ class Checkpoint:
             units["controller"].outputs[0] = row[hull.outputs.size]
             units["wing"].outputs[:] = row[hull.outputs.size + 1:]
         return k
-
-
-class _ProgressBar:
-    """Simulated time with the speed in multiples of real time (tqdm), when asked for."""
-
-    def __init__(self, duration, enabled):
-        self.bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=round(duration), unit="s sim", desc="co-simulation", leave=False)
-            self.last = 0
-
-    def update(self, t, wall):
-        if self.bar is not None and round(t) > self.last:
-            self.bar.update(round(t) - self.last)
-            self.last = round(t)
-            if wall > 0:
-                self.bar.set_postfix_str(f"{t / wall:.0f}x real time", refresh=False)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()

@@ -193,31 +193,52 @@ def plot_thrust_histogram(ds, summary, path, wing_arm=None):
     plt.close(fig)
 
 
+def sweep_lines(ds, sweep, field):
+    """The lines of sweep.png for one summary figure: (label, x, mean, missing, total) per line.
+
+    Cartesian sweeps: against the first axis, one line per value of the second, the mean over the others
+    (seeds); ``missing`` counts the cases without a value (failed, interrupted) behind each point, of ``total``.
+    """
+    import numpy as np
+
+    names = [k.replace(".", "__") for k in sweep.axes]
+    x = names[0]
+    da = ds[field]
+    if sweep.mode != "cartesian":
+        have = np.isfinite(da.values)
+        return [("", ds[x].values, da.values, (~have).astype(int), np.ones(da.size, int))]
+    others = names[2:]
+    mean = da.mean(dim=others) if others else da
+    missing = da.isnull().sum(dim=others) if others else da.isnull().astype(int)
+    total = int(np.prod([da.sizes[n] for n in others])) if others else 1
+    if len(names) == 1:
+        return [("", mean[x].values, mean.values, missing.values, np.full(mean.size, total))]
+    return [(f"{list(sweep.axes)[1]} = {v}", mean[x].values, mean.sel({names[1]: v}).values,
+             missing.sel({names[1]: v}).values, np.full(mean[x].size, total)) for v in mean[names[1]].values]
+
+
 def plot_sweep(ds, sweep, path):
     """Main figures against the swept axes: mean thrust and significant motions vs the first axis,
-    one line per value of the second, averaged over the others (seeds)."""
+    one line per value of the second, averaged over the others (seeds).  A point that misses cases is
+    an open red marker labelled "k of n missing", left out of its line."""
     import numpy as np
 
     keys = list(sweep.axes)
-    names = [k.replace(".", "__") for k in keys]
-    x = names[0]
     figs = [f for f in ("mean_thrust_N", "heave_significant_m", "pitch_significant_rad") if f in ds]
     fig, axes = plt.subplots(1, len(figs), figsize=(4.6 * len(figs), 3.8), constrained_layout=True)
     for ax, f in zip(np.atleast_1d(axes), figs):
-        da = ds[f]
-        if sweep.mode == "cartesian":
-            others = [n for n in names[2:]]
-            if others:
-                da = da.mean(dim=others)
-            if len(names) > 1:
-                for v in da[names[1]].values:
-                    sel = da.sel({names[1]: v})
-                    ax.plot(sel[x].values, sel.values, "o-", label=f"{keys[1]} = {v}")
-                ax.legend(fontsize=7)
-            else:
-                ax.plot(da[x].values, da.values, "o-")
-        else:
-            ax.plot(ds[x].values, da.values, "o")
+        for label, x, y, missing, total in sweep_lines(ds, sweep, f):
+            whole = missing == 0
+            line = ax.plot(x[whole], y[whole], "o-" if sweep.mode == "cartesian" else "o", label=label or None)[0]
+            partial = ~whole & np.isfinite(y)
+            if partial.any():
+                ax.plot(x[partial], y[partial], "o", mfc="none", mec="red", ms=9)
+                for xi, yi, k, n in zip(x[partial], y[partial], missing[partial], total[partial]):
+                    ax.annotate(f"{k} of {n} missing", (xi, yi), fontsize=6, color="red",
+                                xytext=(4, 4), textcoords="offset points")
+            line.set_label(label or None)
+        if any(label for label, *_ in sweep_lines(ds, sweep, f)):
+            ax.legend(fontsize=7)
         ax.set_xlabel(keys[0])
         ax.set_ylabel(f)
         ax.grid(True, alpha=0.3)

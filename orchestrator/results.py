@@ -55,7 +55,7 @@ def record_to_dataset(record, scenario, stride=1, bare=None):
     ds.attrs.update({"scenario": scenario.to_yaml(), "scenario_name": scenario.name,
                      "scenario_digest": scenario.digest(), "flapfoil_version": __version__,
                      "coupling_algorithm": scenario.simulation.algorithm, "macro_step_s": scenario.simulation.step,
-                     "status": "failed" if record.failed else "ok"})
+                     "status": record.status})
     if record.failed:
         ds.attrs["failure"] = record.failed
     return ds
@@ -66,7 +66,7 @@ def summarise(record, scenario, wing_arm=None, bare=None):
     t = record.time
     keep = t >= scenario.sea.ramp
     c = {k.split(".", 1)[1]: v[keep] for k, v in record.columns.items()}
-    s = {"scenario": scenario.name, "scenario_digest": scenario.digest(), "status": "failed" if record.failed else "ok",
+    s = {"scenario": scenario.name, "scenario_digest": scenario.digest(), "status": record.status,
          "simulated_time_s": float(t[-1]) if t.size else 0.0, "wall_time_s": record.wall_time,
          "realtime_factor": float(t[-1] / record.wall_time) if record.wall_time > 0 and t.size else None,
          "statistics_from_s": scenario.sea.ramp, "macro_step_s": scenario.simulation.step,
@@ -107,13 +107,31 @@ def _naca0012_stall_angle(scenario):
     return LiftCurve("naca0012_static", ar).stall_angle
 
 
+def _umask():
+    """The process's umask: from /proc (reading it with os.umask would change it for a moment, for every thread)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _atomic_write(path: Path, write):
-    """Write through a temporary file in the same folder, then rename: a reader sees the old or the new file."""
+    """Write through a temporary file in the same folder, then rename: a reader sees the old or the new file.
+
+    The temporary file is made 0600 by mkstemp; the result gets the mode any new file gets (0666 less
+    the umask), as if written directly.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     os.close(fd)
     try:
         write(Path(tmp))
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

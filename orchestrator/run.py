@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
+import json
 from pathlib import Path
 
+from .lifecycle import OutputFolder
 from .master import Checkpoint, CoSimulation
-from .results import record_to_dataset, summarise, write_results
+from .results import _atomic_write, record_to_dataset, summarise, write_results
 from .scenario import Scenario, ScenarioError, check_against_hull
 
 
@@ -17,29 +20,43 @@ CHECKPOINT = "checkpoint.npz"
 
 
 def run_scenario(scenario: Scenario, out_dir=None, progress=False, source="scenario", write=True,
-                 checkpoint_every=None, resume=False):
+                 checkpoint_every=None, resume=False, overwrite=False):
     """Co-simulate ``scenario``; returns (summary dict, dataset, output folder). Raises ScenarioError on bad input.
 
-    checkpoint_every [s of simulated time]: save the FMU states to OUT/checkpoint.npz that often;
-    resume: continue from OUT/checkpoint.npz (written by a run of the same scenario).
+    Before the run (with ``write``): the output folder is created, found writable and locked for this
+    run; one holding another run's results (another scenario, or a checkpoint) is refused unless ``overwrite``.
+    checkpoint_every [s of simulated time]: save the FMU states to OUT/checkpoint.npz that often (and
+    the scenario to OUT/scenario.json, for ``--resume``);
+    resume: continue from OUT/checkpoint.npz (written by a run of the same scenario), read whole before
+    the run: an unreadable checkpoint is an error and nothing is written.
+    The checkpoint is removed when the run that wrote it (or resumed from it) completes; never another's.
     """
     db = check_against_hull(scenario, source)
     out = Path(out_dir) if out_dir else default_output_dir(scenario)
     sim = CoSimulation(scenario, db)
     checkpoint = Checkpoint(out / CHECKPOINT, scenario.digest())
-    if resume and not checkpoint.exists():
-        raise ScenarioError(f"--resume {out}: no {CHECKPOINT} there to continue from")
-    record = sim.run(progress=progress, checkpoint=checkpoint if checkpoint_every else None,
-                     checkpoint_every=checkpoint_every or 600.0, resume=checkpoint if resume else None)
-    bare = None
-    arm = scenario.wing.x_position - sim.x_r
-    if scenario.wing.enabled and scenario.simulation.compare_without_wing and not record.failed:
-        bare = sim.run(with_wing=False, progress=False, duration=record.time[-1])
-    stride = int(round(scenario.simulation.output_interval / scenario.simulation.step))
-    dataset = record_to_dataset(record, scenario, stride, bare)
-    summary = summarise(record, scenario, arm if scenario.wing.enabled else None, bare)
-    if write:
-        write_results(out, dataset, summary, plots=scenario.output.plots, wing_arm=arm)
-        if not record.failed and checkpoint.exists():
-            checkpoint.path.unlink()  # the run is complete: nothing left to resume
+    if resume:
+        if not checkpoint.exists():
+            raise ScenarioError(f"--resume {out}: no {CHECKPOINT} there to continue from")
+        checkpoint.load()
+    folder = OutputFolder(out, scenario.digest(), overwrite, resume) if write else contextlib.nullcontext()
+    with folder:
+        if write and checkpoint_every:
+            _atomic_write(out / "scenario.json",
+                          lambda p: p.write_text(json.dumps(scenario.model_dump(mode="json"))))
+        record = sim.run(progress=progress, checkpoint=checkpoint if checkpoint_every else None,
+                         checkpoint_every=checkpoint_every or 600.0, resume=checkpoint if resume else None)
+        bare = None
+        arm = scenario.wing.x_position - sim.x_r
+        if scenario.wing.enabled and scenario.simulation.compare_without_wing and not record.failed:
+            bare = sim.run(with_wing=False, progress=False, duration=record.time[-1])
+            if bare.interrupted:  # Ctrl-C during the bare-hull run: the run with the wing is whole, keep it
+                record.interrupted, record.failed, bare = True, bare.failed + " (in the run without the wing)", None
+        stride = int(round(scenario.simulation.output_interval / scenario.simulation.step))
+        dataset = record_to_dataset(record, scenario, stride, bare)
+        summary = summarise(record, scenario, arm if scenario.wing.enabled else None, bare)
+        if write:
+            write_results(out, dataset, summary, plots=scenario.output.plots, wing_arm=arm)
+            if record.status == "ok" and (checkpoint_every or resume) and checkpoint.exists():
+                checkpoint.path.unlink()  # this run's own checkpoint: the run is complete, nothing left to resume
     return summary, dataset, out

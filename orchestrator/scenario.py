@@ -3,7 +3,8 @@
 Keys are SI unless their name says otherwise (``speed_kn``, ``*_deg``).
 A scenario may ``extends: other.yaml`` (a path relative to the file) and
 override any key; ``--set section.key=value`` overrides after that.
-YAML is loaded with ``yaml.safe_load`` (no object construction).
+YAML is loaded by a ``yaml.SafeLoader`` (no object construction) that refuses a key written
+twice in one mapping (plain YAML keeps the last one and drops the other block silently).
 """
 
 from __future__ import annotations
@@ -28,7 +29,49 @@ class ScenarioError(ValueError):
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    # allow_inf_nan=False: ``.nan`` or ``.inf`` is "not a finite number", not a failed bound check
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
+
+
+#: the FMUs take the seed as an FMI Integer (32-bit signed): larger seeds would wrap or fail inside them
+SEED_MAX = 2**31 - 1
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses duplicate keys in a mapping, naming both lines."""
+
+
+def _construct_unique_mapping(loader, node, deep=False):
+    loader.flatten_mapping(node)
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            first = seen.get(key)
+        except TypeError:  # an unhashable key: SafeLoader's own error follows
+            continue
+        if first is not None:
+            raise ScenarioError(f"line {key_node.start_mark.line + 1}: key {key!r} is written twice (lines "
+                                f"{first} and {key_node.start_mark.line + 1}); expected each key once")
+        seen[key] = key_node.start_mark.line + 1
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
+
+
+def load_yaml(text: str, source: str):
+    """YAML text -> data, duplicate keys refused; errors as ScenarioError naming ``source`` and the line."""
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)
+    except ScenarioError as err:
+        raise ScenarioError(f"{source} {err}") from None
+    except yaml.YAMLError as err:
+        where = ""
+        mark = getattr(err, "problem_mark", None)
+        if mark is not None:
+            where = f" line {mark.line + 1}, column {mark.column + 1}"
+        raise ScenarioError(f"{source}{where}: not valid YAML ({getattr(err, 'problem', err)})") from None
 
 
 class Ship(_Section):
@@ -57,12 +100,20 @@ class Sea(_Section):
     tp: float = Field(default=11.0, gt=0, le=40, description="peak period [s]")
     gamma: float = Field(default=3.3, ge=1, le=10)
     components: int = Field(default=200, ge=1, le=5000)
-    seed: int = Field(default=1, ge=0)
+    seed: int = Field(default=1, description="seed of the wave phases and frequencies (an FMI Integer: 32-bit)")
     ramp: float = Field(default=20.0, ge=0, description="cosine ramp of the wave forcing [s]")
     omega_min_factor: float = Field(default=0.5, gt=0, lt=1)
     omega_max_factor: float = Field(default=5.0, gt=1, le=20)
     height: float = Field(default=1.0, gt=0, le=30, description="regular wave height [m]")
     wavelength_over_length: float = Field(default=1.0, gt=0, le=50, description="regular wave lambda / L")
+
+    @field_validator("seed")
+    @classmethod
+    def _seed_range(cls, v):
+        if not 0 <= v <= SEED_MAX:
+            raise ValueError(f"expected an integer from 0 to {SEED_MAX}: the FMUs take the seed as an FMI Integer "
+                             "(32-bit signed)")
+        return v
 
 
 class Wing(_Section):
@@ -118,6 +169,8 @@ class Simulation(_Section):
     output_interval: float = Field(default=0.5, gt=0, description="recording interval [s]")
     algorithm: Literal["gauss-seidel", "jacobi"] = "gauss-seidel"
     compare_without_wing: bool = Field(default=True, description="also run the bare hull for the plots")
+    unit_timeout: Optional[float] = Field(default=None, gt=0, description="wall seconds one unit's step may take "
+                                          "before the run stops it (off by default)")
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -149,7 +202,8 @@ class Scenario(_Section):
 
     def digest(self) -> str:
         """Hash of what determines the numbers (not the name, description or output folder)."""
-        content = self.model_dump(mode="json", exclude={"name", "description", "output"})
+        content = self.model_dump(mode="json", exclude={"name": True, "description": True, "output": True,
+                                                        "simulation": {"unit_timeout"}})
         return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:12]
 
     def to_yaml(self) -> str:
@@ -169,16 +223,11 @@ def _deep_merge(base: dict, override: dict) -> dict:
 def _read_yaml(path: Path, chain=()):
     if not path.is_file():
         raise ScenarioError(f"{path}: scenario file not found")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        where = ""
-        mark = getattr(err, "problem_mark", None)
-        if mark is not None:
-            where = f" line {mark.line + 1}, column {mark.column + 1}"
-        raise ScenarioError(f"{path}{where}: not valid YAML ({getattr(err, 'problem', err)})") from None
+    text = path.read_text()
+    data = load_yaml(text, str(path))
     if data is None:
-        data = {}
+        raise ScenarioError(f"{path}: the scenario file is empty (no keys{', only comments' if text.strip() else ''}); "
+                            f"expected at least a name or an 'extends:'")
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: expected a mapping of sections at the top level, got {type(data).__name__}")
     _resolve_files(data, path.parent)
@@ -249,13 +298,18 @@ def _known_keys(model, loc):
     return list(cls.model_fields)
 
 
-def _explain(err: ValidationError, source: str, path: Optional[Path]) -> str:
+def _explain(err: ValidationError, source: str, path: Optional[Path], overrides=None) -> str:
+    """One line per error: the file and line (or the ``--set`` argument) of the key, its value, what was expected."""
     lines = []
+    overrides = overrides or {}
     for e in err.errors():
         loc = tuple(str(p) for p in e["loc"])
         key = ".".join(loc) or "(top level)"
         where = ""
-        if path is not None:
+        given = next((arg for k, arg in overrides.items() if key == k or key.startswith(k + ".")), None)
+        if given is not None:  # the value came from the command line, not from the file
+            where = f" (--set {given})"
+        elif path is not None:
             line = _line_of(path, loc)
             if line:
                 where = f" line {line}"
@@ -266,7 +320,10 @@ def _explain(err: ValidationError, source: str, path: Optional[Path]) -> str:
             lines.append(f"{source}{where}: unknown key '{key}'{hint}")
         else:
             shown = "" if isinstance(value, dict) else f" = {value!r}"
-            lines.append(f"{source}{where}: key '{key}'{shown}: {e['msg']}")
+            msg = e["msg"].removeprefix("Value error, ")
+            if e["type"] == "finite_number":
+                msg = "not a finite number; expected a finite value"
+            lines.append(f"{source}{where}: key '{key}'{shown}: {msg}")
     return "\n".join(lines)
 
 
@@ -274,11 +331,13 @@ def load_scenario(path, overrides=()) -> Scenario:
     """Read, merge (``extends``), override (``--set``) and validate a scenario file."""
     path = Path(path)
     data = _read_yaml(path)
+    given = {}
     for item in overrides:
         key, value = _parse_set(item)
         _apply_set(data, key, value)
+        given[key] = item
     data.setdefault("name", path.stem)
-    return scenario_from_dict(data, str(path), path)
+    return scenario_from_dict(data, str(path), path, given)
 
 
 def _resolve_files(data: dict, folder: Path):
@@ -296,12 +355,20 @@ def _resolve_files(data: dict, folder: Path):
     resolve(controller.get("fmu") if isinstance(controller, dict) else None, "path")
 
 
-def scenario_from_dict(data: dict, source="scenario", path=None) -> Scenario:
+def scenario_from_dict(data: dict, source="scenario", path=None, overrides=None) -> Scenario:
+    """overrides: {key: the ``--set`` argument} that set it, cited instead of the file's line."""
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as err:
-        raise ScenarioError(_explain(err, source, path)) from None
+        raise ScenarioError(_explain(err, source, path, overrides)) from None
     return scenario
+
+
+#: recorded samples after the ramp a run needs for its statistics and plots (the plots want > 10 samples)
+STATISTICS_MIN_SAMPLES = 10
+#: `flapfoil hydro build --speeds-kn U` of the default hull (80 frequencies, strip theory), measured
+#: on the 2-core development machine (docs/hull_pipeline.md)
+HYDRO_BUILD_ONE_SPEED = "about 1 minute on 2 cores"
 
 
 def check_against_hull(scenario: Scenario, source="scenario"):
@@ -324,9 +391,12 @@ def check_against_hull(scenario: Scenario, source="scenario"):
     U = scenario.ship.speed
     speeds = db.speeds
     if min(abs(speeds - U)) > 1e-3:
+        hull_arg = "" if hull == "paper_ship" else f" --hull {db.dataset.attrs.get('hull', hull)}"
         raise ScenarioError(
             f"{source}: key 'ship.speed_kn' = {U / KNOT:.4g} kn ({U:.4g} m/s): not a speed of the hull's database; "
-            f"expected one of {', '.join(f'{u / KNOT:.2f}' for u in speeds)} kn")
+            f"expected one of {', '.join(f'{u / KNOT:.2f}' for u in speeds)} kn. For another speed, build a database "
+            f"with it: `flapfoil hydro build{hull_arg} --speeds-kn {U / KNOT:.4g} --out my_hull.nc` "
+            f"({HYDRO_BUILD_ONE_SPEED}) and give `ship.hull: my_hull.nc` in the scenario")
     L = float(db.dataset.attrs.get("length_m", PAPER_HYDROSTATICS["length_m"]))
     T = float(db.dataset.attrs.get("draught_m", PAPER_HYDROSTATICS["draught_m"]))
     sea = scenario.sea
@@ -369,8 +439,21 @@ def check_against_hull(scenario: Scenario, source="scenario"):
             raise ScenarioError(
                 f"{source}: key 'simulation.step' = {scenario.simulation.step} s: expected at most a tenth of the "
                 f"shortest encounter period ({te:.3f} s), i.e. step <= {te / 10:.4f} s")
+    sim = scenario.simulation
+    if sim.duration < sea.ramp + STATISTICS_MIN_SAMPLES * sim.output_interval:
+        raise ScenarioError(
+            f"{source}: key 'simulation.duration' = {sim.duration:g} s: the statistics and plots start after the "
+            f"wave ramp (sea.ramp = {sea.ramp:g} s) and need {STATISTICS_MIN_SAMPLES} recorded samples after it; "
+            f"expected duration >= {sea.ramp + STATISTICS_MIN_SAMPLES * sim.output_interval:g} s")
     wing = scenario.wing
     if wing.enabled:
+        B = float(db.dataset.attrs.get("beam_m", PAPER_HYDROSTATICS["beam_m"]))
+        if wing.span > B:
+            raise ScenarioError(
+                f"{source}: key 'wing.span' = {wing.span:g} m: wider than the hull's beam ({B:g} m); expected "
+                f"span <= {B:g} m (a bow wing stays within the hull's breadth, as the paper's 6 m wing under "
+                f"its 6.7 m beam: its tips clear quays and locks, and the wing stays in the flow under the bow "
+                f"that the hull's motion defines)")
         if wing.tip_chord > wing.root_chord:
             raise ScenarioError(f"{source}: key 'wing.tip_chord' = {wing.tip_chord}: expected <= wing.root_chord "
                                 f"= {wing.root_chord}")

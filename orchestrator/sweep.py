@@ -15,11 +15,15 @@ A sweep file::
 
 Each case is the base scenario with its axis values set, run by
 :func:`run.run_scenario` into ``cases/<case id>/``; the case id is a hash of
-its overrides, so an interrupted sweep resumes: a case whose folder holds a
-summary of the same scenario digest is not run again.  A case that fails
-(bad input or a failing unit) is recorded with its error; the others go on.
-The sweep's ``sweep.nc`` has the swept keys as dimensions (cartesian) or a
-``case`` dimension (zip), one value per case for every summary figure.
+its axis values, so an interrupted sweep resumes: a case whose folder holds a
+complete summary with the same case digest (the scenario's digest and the
+content hash of the hull database it uses) is not run again; a failed case
+is run again unless ``retry_failed`` is off.  A case that fails (bad input or
+a failing unit) is recorded with its error; the others go on.  Ctrl-C stops
+the sweep: the cases not finished are ``interrupted`` (not failed) and run on
+resume.  The sweep's ``sweep.nc`` has the swept keys as dimensions
+(cartesian) or a ``case`` dimension (zip), one value per case for every
+summary figure.  The format is documented in docs/orchestrator.md.
 """
 
 from __future__ import annotations
@@ -33,13 +37,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .scenario import ScenarioError, load_scenario
+from .scenario import ScenarioError, load_scenario, load_yaml
 
 SUMMARY_FIELDS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max_N", "heave_significant_m",
                   "pitch_significant_rad", "alpha_rms_rad", "stall_time_fraction",
                   "alpha_beyond_naca0012_stall_fraction", "mean_actuator_power_W",
                   "heave_significant_without_wing_m", "pitch_significant_without_wing_rad", "wall_time_s",
                   "realtime_factor")
+
+
+#: the keys of a sweep file (docs/orchestrator.md, "Sweeps")
+SWEEP_KEYS = ("base", "name", "mode", "axes", "set", "output")
 
 
 class SweepError(ScenarioError):
@@ -65,19 +73,21 @@ def _values(key, spec, source):
 class Sweep:
     """A parsed sweep file: the base scenario path, the axes and the cases."""
 
-    def __init__(self, path):
+    def __init__(self, path, overrides=()):
+        """overrides: ``--set KEY=VALUE`` items applied to the base after the file's ``set:``."""
         self.path = Path(path)
         source = str(self.path)
         if not self.path.is_file():
             raise SweepError(f"{source}: sweep file not found")
         try:
-            data = yaml.safe_load(self.path.read_text()) or {}
-        except yaml.YAMLError as err:
-            raise SweepError(f"{source}: not valid YAML ({err})") from None
-        allowed = {"base", "name", "mode", "axes", "set", "output"}
-        unknown = set(data) - allowed
+            data = load_yaml(self.path.read_text(), source) or {}
+        except ScenarioError as err:
+            raise SweepError(str(err)) from None
+        if not isinstance(data, dict):
+            raise SweepError(f"{source}: expected a mapping (base, axes, ...), got {type(data).__name__}")
+        unknown = set(data) - set(SWEEP_KEYS)
         if unknown:
-            raise SweepError(f"{source}: unknown keys {sorted(unknown)}; expected some of {sorted(allowed)}")
+            raise SweepError(f"{source}: unknown keys {sorted(unknown)}; expected some of {sorted(SWEEP_KEYS)}")
         if "base" not in data or "axes" not in data:
             raise SweepError(f"{source}: expected keys 'base' (a scenario file) and 'axes'")
         self.base = (self.path.parent / data["base"]).resolve()
@@ -92,6 +102,14 @@ class Sweep:
             raise SweepError(f"{source}: mode zip needs axes of equal length, got "
                              f"{ {k: len(v) for k, v in self.axes.items()} }")
         self.common = {str(k): v for k, v in (data.get("set") or {}).items()}
+        for item in overrides:
+            from .scenario import _parse_set
+
+            key, value = _parse_set(item)
+            if key in self.axes:
+                raise SweepError(f"--set {item}: {key!r} is an axis of the sweep {source}; expected a key that is "
+                                 "not swept")
+            self.common[key] = value
         self.output = Path(data.get("output") or Path("results") / "sweeps" / self.name)
         # the base must load, with the common overrides
         load_scenario(self.base, self._sets({}))
@@ -110,8 +128,18 @@ class Sweep:
         return out
 
 
+def case_digest(case):
+    """What a case's numbers depend on: its scenario's digest and the content of the hull database it
+    uses (a database rebuilt under the same file name makes the case run again)."""
+    from .fmu_cache import _data_hash
+
+    scenario = load_scenario(case["base"], case["sets"])
+    return f"{scenario.digest()}-{_data_hash('hull', (scenario.ship.hull,))}"
+
+
 def run_case(case, cases_dir):
     """Run one case (in a Dask worker or here); returns its summary, never raises."""
+    from .results import _atomic_write
     from .run import run_scenario
 
     out = Path(cases_dir) / case["id"]
@@ -119,41 +147,60 @@ def run_case(case, cases_dir):
     try:
         scenario = load_scenario(case["base"], case["sets"])
         scenario.name = f"{Path(case['base']).stem}[{case['id']}]"
-        summary = run_scenario(scenario, out, progress=False, source=f"case {case['id']}")[0]
+        digest = case_digest(case)
+        # the case folder is the sweep's own: a case run again replaces what is there
+        summary = run_scenario(scenario, out, progress=False, source=f"case {case['id']}", overwrite=True)[0]
+        _atomic_write(out / "case.json", lambda p: p.write_text(json.dumps({**case, "case_digest": digest},
+                                                                           indent=2) + "\n"))
     except Exception as err:  # recorded, not raised: one failed case must not stop the sweep
         summary = {"status": "failed", "reason": f"{type(err).__name__}: {err}",
                    "wall_time_s": time.perf_counter() - t0}
         out.mkdir(parents=True, exist_ok=True)
-        (out / "summary.json").write_text(json.dumps({**summary, "case": case}, indent=2) + "\n")
+        _atomic_write(out / "summary.json", lambda p: p.write_text(json.dumps({**summary, "case": case}, indent=2)
+                                                                  + "\n"))
     summary["case_id"] = case["id"]
     summary["values"] = case["values"]
     return summary
 
 
-def _done(case, cases_dir):
-    path = Path(cases_dir) / case["id"] / "summary.json"
-    if not path.is_file():
-        return None
+def _done(case, cases_dir, retry_failed=True):
+    """The case's summary if it need not run again, else None."""
+    folder = Path(cases_dir) / case["id"]
     try:
-        summary = json.loads(path.read_text())
-    except json.JSONDecodeError:
+        summary = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
         return None
-    if summary.get("status") == "failed":
+    if summary.get("status") == "failed" and not retry_failed:
         summary.update(case_id=case["id"], values=case["values"])
         return summary
-    try:
-        digest = load_scenario(case["base"], case["sets"]).digest()
-    except ScenarioError:
+    if summary.get("status") != "ok":  # failed (retried), interrupted
         return None
-    if summary.get("scenario_digest") != digest:
+    try:
+        recorded = json.loads((folder / "case.json").read_text()).get("case_digest")
+        if recorded != case_digest(case):
+            return None
+    except (OSError, ValueError):
         return None
     summary.update(case_id=case["id"], values=case["values"])
     return summary
 
 
-def run_sweep(path, workers=None, scheduler=None, progress=True, out_dir=None):
-    """Run the sweep file ``path``; returns (dataset, list of summaries, number of cases executed)."""
-    sweep = Sweep(path)
+class SweepInterrupted(Exception):
+    """Ctrl-C during a sweep: carries what was collected."""
+
+    def __init__(self, dataset, summaries, executed):
+        super().__init__("interrupted by the user")
+        self.dataset, self.summaries, self.executed = dataset, summaries, executed
+
+
+def run_sweep(path, workers=None, scheduler=None, progress=True, out_dir=None, overrides=(), retry_failed=True):
+    """Run the sweep file ``path``; returns (dataset, list of summaries, number of cases executed).
+
+    overrides: ``--set`` items for the base; retry_failed: run the cases that failed before again.
+    On Ctrl-C, sweep.nc/csv/png are written with the unfinished cases ``interrupted`` and
+    :class:`SweepInterrupted` is raised.
+    """
+    sweep = Sweep(path, overrides)
     out = Path(out_dir) if out_dir else sweep.output
     cases_dir = out / "cases"
     cases_dir.mkdir(parents=True, exist_ok=True)
@@ -161,17 +208,21 @@ def run_sweep(path, workers=None, scheduler=None, progress=True, out_dir=None):
     summaries = {}
     todo = []
     for c in cases:
-        done = _done(c, cases_dir)
+        done = _done(c, cases_dir, retry_failed)
         if done is not None:
             summaries[c["id"]] = done
         else:
             todo.append(c)
+    interrupted = False
     if todo:
         _prebuild_fmus(todo)
-        summaries.update(_execute(todo, cases_dir, workers, scheduler, progress))
+        results, interrupted = _execute(todo, cases_dir, workers, scheduler, progress)
+        summaries.update(results)
     ordered = [summaries[c["id"]] for c in cases]
     dataset = collect(sweep, ordered)
     write_sweep(out, dataset, ordered, sweep)
+    if interrupted:
+        raise SweepInterrupted(dataset, ordered, len(todo))
     return dataset, ordered, len(todo)
 
 
@@ -206,33 +257,51 @@ def _execute(todo, cases_dir, workers, scheduler, progress):
     else:
         import os
 
+        import signal
+
         n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        # the workers ignore Ctrl-C (an ignored signal stays ignored in the processes they start): the
+        # sweep stops them itself, so a case cut off is "interrupted", not failed with "ConnectionPool is closed"
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+        finally:
+            signal.signal(signal.SIGINT, previous)
         client = Client(cluster)
     results = {}
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(todo), desc="sweep", unit="case")
+    interrupted = False
+    bar = _case_progress(len(todo), progress)
     try:
         futures = {client.submit(run_case, c, str(cases_dir), key=f"case-{c['id']}", pure=False): c for c in todo}
-        for fut in as_completed(futures):
-            c = futures[fut]
-            try:
-                results[c["id"]] = fut.result()
-            except Exception as err:  # the worker itself died
-                results[c["id"]] = {"status": "failed", "reason": f"worker: {type(err).__name__}: {err}",
-                                    "case_id": c["id"], "values": c["values"]}
-            if bar is not None:
-                bar.update(1)
+        try:
+            for fut in as_completed(futures):
+                c = futures[fut]
+                try:
+                    results[c["id"]] = fut.result()
+                except Exception as err:  # the worker itself died
+                    results[c["id"]] = {"status": "failed", "reason": f"worker: {type(err).__name__}: {err}",
+                                        "case_id": c["id"], "values": c["values"]}
+                if bar is not None:
+                    bar.update(1)
+        except KeyboardInterrupt:
+            interrupted = True
+            client.cancel(list(futures))
+            for c in todo:
+                results.setdefault(c["id"], {"status": "interrupted", "case_id": c["id"], "values": c["values"],
+                                             "reason": "interrupted by the user before the case finished"})
     finally:
         if bar is not None:
             bar.close()
         client.close()
         if cluster is not None:
             cluster.close()
-    return results
+    return results, interrupted
+
+
+def _case_progress(total, enabled):
+    from flapfoil.progress import progress_bar
+
+    return progress_bar(total, "sweep", "cases") if enabled else None
 
 
 def _coord_name(key):

@@ -56,3 +56,32 @@ def amplitude_at(t, x, omega):
     return float(np.hypot(c[0], c[1]))
 
 
+RAISING = '''
+import math
+import time
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+
+class FailingController(Fmi2Slave):
+    """Commands theta = 0 until it fails at t = {t_fail} s: by raising, returning NaN, or hanging."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.theta = 0.0
+        self.register_variable(Real("theta", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                                    getter=lambda: self.theta))
+
+    def do_step(self, current_time, step_size):
+        if current_time + step_size >= {t_fail}:
+            {action}
+        return True
+'''
+
+
+def controller_fmu(tmp_path, name, t_fail, action):
+    """A pythonfmu controller FMU (class FailingController) in tmp_path that does ``action`` from t_fail on."""
+    from pythonfmu.builder import FmuBuilder
+
+    script = tmp_path / f"{name}.py"
+    script.write_text(RAISING.replace("{t_fail}", str(t_fail)).replace("{action}", action))
+    return FmuBuilder.build_FMU(script, dest=tmp_path, needsExecutionTool=False)

@@ -15,6 +15,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fmu_helpers import controller_fmu
 from flapfoil.orchestrator.cli import main
 from flapfoil.orchestrator.results import _atomic_write
 from flapfoil.orchestrator.scenario import ScenarioError, check_against_hull, load_scenario, scenario_from_dict
@@ -129,35 +130,6 @@ def test_random_yaml_text_only_ever_gives_the_clear_error(tmp_path_factory, text
         load_scenario(path)
     except ScenarioError as err:
         assert str(path) in str(err)
-
-
-RAISING = '''
-import math
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
-
-
-class FailingController(Fmi2Slave):
-    """Commands theta = 0 until it fails at t = {t_fail} s: by raising, or by returning NaN."""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.theta = 0.0
-        self.register_variable(Real("theta", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                                    getter=lambda: self.theta))
-
-    def do_step(self, current_time, step_size):
-        if current_time + step_size >= {t_fail}:
-            {action}
-        return True
-'''
-
-
-def controller_fmu(tmp_path, name, t_fail, action):
-    from pythonfmu.builder import FmuBuilder
-
-    script = tmp_path / f"{name}.py"
-    script.write_text(RAISING.replace("{t_fail}", str(t_fail)).replace("{action}", action))
-    return FmuBuilder.build_FMU(script, dest=tmp_path, needsExecutionTool=False)
 
 
 def scenario_file(tmp_path, fmu, duration=30.0):
