@@ -590,6 +590,9 @@ def main(argv=None):
     except (UserError, ValueError, FileNotFoundError) as err:
         print(f"flapfoil: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # outside a run's own handling (a build, a plot): no traceback
+        print("flapfoil: interrupted by the user", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -31,7 +31,7 @@ from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
 
 
-from .lifecycle import InterruptGuard, Progress as _ProgressBar, RunInterrupted, UnitTimeout, UnitWatchdog
+from .lifecycle import InterruptGuard, Progress as _ProgressBar, RunInterrupted, UnitWatchdog
 from .scenario import Scenario, ScenarioError
 
 SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}

@@ -35,7 +35,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from .scenario import ScenarioError, load_scenario, load_yaml
 

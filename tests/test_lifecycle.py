@@ -21,7 +21,7 @@ import xarray as xr
 
 from fmu_helpers import controller_fmu
 from flapfoil.orchestrator.cli import main
-from flapfoil.orchestrator.scenario import ScenarioError, load_scenario
+from flapfoil.orchestrator.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "scenarios"
@@ -57,6 +57,43 @@ def test_stress_loop_of_short_runs_each_in_its_own_process_ends_cleanly(tmp_path
                               capture_output=True, text=True, env=dict(os.environ))
         assert done.returncode == 0, done.stdout + done.stderr
         assert f"exit {0 if mode == 'normal' else 1}: {runs}; 0 unexpected" in done.stdout
+
+
+def test_the_fmus_carry_pythonfmus_library_with_its_double_release_at_exit_removed(tmp_path):
+    """finalizePythonInterpreter released pyState after its static destructor had (fmus/pythonfmu_fix.py)."""
+    import zipfile
+
+    import pythonfmu
+
+    from flapfoil.fmus import pythonfmu_fix
+    from flapfoil.orchestrator.fmu_cache import ensure_fmu
+
+    shipped = (Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64"
+               / "libpythonfmu-export.so").read_bytes()
+    off = pythonfmu_fix._finalizer_offset(shipped)
+    assert off is not None and not pythonfmu_fix.is_patched(shipped)
+    fixed = pythonfmu_fix.patch_library(shipped)
+    assert len(fixed) == len(shipped) and fixed[off:off + 5] == pythonfmu_fix.ENDBR64 + pythonfmu_fix.RET
+    assert sum(a != b for a, b in zip(fixed, shipped)) == 1
+    for unit in ("hull", "wing", "controller"):
+        fmu, unzipped = ensure_fmu(unit)
+        with zipfile.ZipFile(fmu) as z:
+            libs = [n for n in z.namelist() if pythonfmu_fix.is_linux_library(n)]
+            assert libs and all(pythonfmu_fix.is_patched(z.read(n)) for n in libs)
+    # a foreign pythonfmu controller: patched in its per-run extraction, the user's file left as it is
+    from flapfoil.orchestrator.foreign import controller_unit
+    from flapfoil.orchestrator.scenario import ControllerFMU
+
+    user = controller_fmu(tmp_path, "user_controller", 1e9, "pass")
+    unit = controller_unit(ControllerFMU(path=str(user)), ("heave",))
+    try:
+        assert all(pythonfmu_fix.is_patched(p.read_bytes())
+                   for p in Path(unit.cleanup_dir, "binaries", "linux64").glob("*.so"))
+        with zipfile.ZipFile(user) as z:
+            assert not all(pythonfmu_fix.is_patched(z.read(n)) for n in z.namelist()
+                           if pythonfmu_fix.is_linux_library(n))
+    finally:
+        unit.close()
 
 
 # --- 2. non-ASCII paths ------------------------------------------------------------------------------------------
