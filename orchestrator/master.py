@@ -42,6 +42,7 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, 
 from flapfoil.fmus.fmu_support import MASTER_LOGS
 
 from . import foreign
+from .lifecycle import InterruptGuard, Progress as _ProgressBar, RunInterrupted, UnitWatchdog
 from .scenario import Scenario, ScenarioError
 from .system import (RECORDED, Connection, System, Unit, expand_connections, parse_connection, ship_system,
                      step_order)
@@ -286,6 +287,11 @@ class RunRecord:
     wall_time: float = 0.0
     failed: str = ""
     steps_done: int = 0
+    interrupted: bool = False  # Ctrl-C: ``failed`` says when; the partial record is kept
+
+    @property
+    def status(self):
+        return "interrupted" if self.interrupted else "failed" if self.failed else "ok"
 
 
 @dataclass
@@ -474,7 +480,7 @@ class CoSimulation:
         units = {}
         for name, p in plans.items():
             mapping = dict(p.unit.variables)
-            unzip = Path(extract(str(p.fmu))) if p.cleanup else p.unzip
+            unzip = _extract_for_run(p.fmu, name) if p.cleanup else p.unzip
             u = FMUUnit(name, p.fmu, unzip, p.inputs, p.outputs, role_names=mapping)
             if p.cleanup:
                 u.cleanup_dir = unzip  # extracted for this run only
@@ -521,6 +527,8 @@ class CoSimulation:
         t = 0.0
         current = order.units[0]
         steps_done = 0
+        guard = InterruptGuard().__enter__()
+        watchdog = UnitWatchdog(s.unit_timeout).__enter__() if s.unit_timeout else None
         try:
             for u in units.values():
                 current = u.name
@@ -545,14 +553,18 @@ class CoSimulation:
                     g(bus)
                     u.push()
 
+            check_at = [start + 1]  # the progress line and the Ctrl-C check: by wall clock, from the first step
+
             def following(k):
-                nxt = (k // 20 + 1) * 20
+                nxt = check_at[0]
                 return min(nxt, (k // checkpoint_steps + 1) * checkpoint_steps) if checkpoint_steps else nxt
 
             def events(k, t_now):
-                """Progress (every 20 steps) and checkpoints after step k: returns the next step to stop at."""
-                if k % 20 == 0:
-                    bar.update(t_now, time.perf_counter() - t_wall)
+                """Progress, Ctrl-C and checkpoints after step k: returns the next step to stop at."""
+                if k >= check_at[0]:
+                    check_at[0] = bar.update(k, t_now)
+                    if guard.interrupted:
+                        raise RunInterrupted
                 if checkpoint_steps and k % checkpoint_steps == 0 and k < n:
                     checkpoint.save(units, data, k, names)
                 return following(k)
@@ -561,12 +573,15 @@ class CoSimulation:
                 self._check_finite(data, k, names, t_now)
 
             where = [order.units.index(current) if current in order.units else 0, start]
-            loop = _compile_loop(stepping, gathers, jacobi, bus, data, check_finite, events, where)
+            loop = _compile_loop(stepping, gathers, jacobi, bus, data, check_finite, events, where, watchdog)
             try:
                 loop(start, n, h, following(start))
             except CoSimulationError:
                 raise
-            except Exception:
+            except RunInterrupted:  # seen after step where[1] was whole
+                steps_done = where[1] + 1
+                raise
+            except BaseException:  # KeyboardInterrupt too: the record keeps the steps done before it
                 current = where[0] if isinstance(where[0], str) else stepping[where[0]].name
                 t, steps_done = where[1] * h, where[1]
                 raise
@@ -577,19 +592,36 @@ class CoSimulation:
         except CoSimulationError as err:
             record.failed = str(err)
             record.steps_done = int(round(err.time / h))
+        except (RunInterrupted, KeyboardInterrupt):  # Ctrl-C, seen between FMI calls: every unit is intact
+            record.interrupted = True
+            record.failed = f"interrupted by the user at t = {steps_done * h:.4f} s"
+            record.steps_done = steps_done
         except Exception as err:  # an FMI call failed: name the unit and the time, and pass on its own report
             unit = units.get(current)
             status = getattr(err, "status", None)
             if unit is not None and isinstance(status, int):
                 unit.worst_status = max(getattr(unit, "worst_status", 0), status)
             detail = "\n".join(unit.messages) if unit is not None and getattr(unit, "messages", None) else ""
-            record.failed = str(CoSimulationError(current, t, f"{type(err).__name__}: {err}"
-                                                  + (f"\n{detail}" if detail else "")))
+            if watchdog is not None and watchdog.fired is not None:
+                name, took = watchdog.fired
+                record.failed = str(CoSimulationError(
+                    name, t, f"no answer within simulation.unit_timeout = {s.unit_timeout:g} s of wall time: "
+                             f"stopped after {took:.2f} s ({type(err).__name__})"))
+            elif guard.interrupted and "KeyboardInterrupt" in f"{err}{detail}":
+                # a second Ctrl-C, raised inside a pythonfmu unit's Python code: that unit returned fatal
+                record.interrupted = True
+                record.failed = f"interrupted by the user at t = {steps_done * h:.4f} s"
+            else:
+                record.failed = str(CoSimulationError(current, t, f"{type(err).__name__}: {err}"
+                                                      + (f"\n{detail}" if detail else "")))
             record.steps_done = steps_done
         finally:
             bar.close()
+            if watchdog is not None:
+                watchdog.__exit__(None, None, None)
             for u in units.values():
                 u.close()
+            guard.__exit__(None, None, None)
         record.wall_time = time.perf_counter() - t_wall
         m = record.steps_done + 1
         record.time = record.time[:m]
@@ -630,13 +662,14 @@ class _Gather:
                 self.inputs[pos] += bus.take(src)
 
 
-def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where):
+def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where, watchdog=None):
     """The step loop for this graph, generated as Python source: each unit's calls straight to its FMU's C
     functions with its preallocated buffers, in the derived order (what the hand-written loop did for
     three units, for any graph).  ``where`` gets the unit index (or the label of the work in hand) and the
     step when something raises; any exception, KeyboardInterrupt included, leaves the loop after that.
     Per-step checks (the finite bus today) go after the record's row; work every few steps (progress,
-    checkpoints) in ``events``, called when the step reaches the one it last returned."""
+    checkpoints) in ``events``, called when the step reaches the one it last returned.  ``watchdog``: a
+    :class:`~flapfoil.orchestrator.lifecycle.UnitWatchdog` that times every unit's step (only when given)."""
     ns = {"take": bus.take, "row": bus, "data": data, "isfinite": math.isfinite, "ones": np.ones(bus.size),
           "check_finite": check_finite, "events": events, "where": where}
     gather, setr, step, getr = [], [], [], []
@@ -645,6 +678,8 @@ def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where
                    f"ivr{j}": u._in_vr, f"nin{j}": u._n_in, f"ival{j}": u._in_val, f"inp{j}": u.inputs,
                    f"ovr{j}": u._out_vr, f"nout{j}": u._n_out, f"oval{j}": u._out_val,
                    f"idx{j}": g.first, f"fail{j}": u._check})
+        if watchdog is not None:  # simulation.unit_timeout: each unit's step timed (only then)
+            ns[f"do{j}"] = watchdog.wrap(u.name, u._do_step)
         lines = []
         if g.first.size:
             lines.append(f"take(idx{j}, out=inp{j})")
@@ -692,6 +727,24 @@ def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where
     return loop
 
 
+def _extract_for_run(fmu, name):
+    """A foreign FMU extracted for this run only, where a pythonfmu FMU can find its code (an ASCII path:
+    see fmu_cache), with pythonfmu's double release at exit fixed in this copy (see pythonfmu_fix)."""
+    import tempfile
+
+    from flapfoil.fmus.pythonfmu_fix import patch_extracted_fmu
+
+    from .fmu_cache import extraction_root
+
+    try:
+        root = extraction_root(tempfile.gettempdir())
+    except ValueError as err:
+        raise ScenarioError(f"unit {name!r}: FMU {str(fmu)!r}: {err}") from None
+    unzip = Path(extract(str(fmu), unzipdir=tempfile.mkdtemp(prefix=f"flapfoil-{name}-", dir=root)))
+    patch_extracted_fmu(unzip)
+    return unzip
+
+
 def _model_description(fmu):
     return read_model_description(str(fmu))
 
@@ -728,11 +781,12 @@ class Checkpoint:
     def __init__(self, path, scenario_digest):
         self.path = Path(path)
         self.digest = scenario_digest
+        self._content = None
 
     def save(self, units, data, k, names):
         import json
-        import os
-        import tempfile
+
+        from .results import _atomic_write
 
         states = {}
         for name, u in units.items():
@@ -742,58 +796,47 @@ class Checkpoint:
             s = u.slave.getFMUstate()
             states[name] = np.frombuffer(bytes(u.slave.serializeFMUstate(s)), dtype=np.uint8)
             u.slave.freeFMUstate(s)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".checkpoint.", suffix=".npz", dir=self.path.parent)
-        os.close(fd)
-        try:
+
+        def write(tmp):
             with open(tmp, "wb") as fh:
                 np.savez(fh, data=data[: k + 1], step=np.array(k), names=np.array(names),
                          meta=np.array(json.dumps({"digest": self.digest, "units": list(states)})),
                          **{f"state_{n}": v for n, v in states.items()})
-            os.replace(tmp, self.path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+
+        _atomic_write(self.path, write)
 
     def exists(self):
         return self.path.is_file()
 
-    def restore(self, units, data, names):
+    def load(self):
+        """Read the whole checkpoint (before the run: an unreadable one is an error, not a unit's failure)."""
         import json
 
-        with np.load(self.path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            if meta["digest"] != self.digest:
-                raise ScenarioError(f"checkpoint {self.path}: made for another scenario (digest {meta['digest']}, "
-                                    f"this one {self.digest}); expected the scenario the run started with")
-            if list(z["names"]) != list(names):
-                raise ScenarioError(f"checkpoint {self.path}: recorded variables differ from this run's")
-            k = int(z["step"])
-            data[: k + 1] = z["data"]
-            for name, u in units.items():
-                blob = z[f"state_{name}"].tobytes()
-                u.slave.setFMUstate(u.slave.deSerializeFMUstate(blob))
+        try:
+            with np.load(self.path, allow_pickle=False) as z:
+                content = {key: z[key] for key in z.files}
+            meta = json.loads(str(content["meta"]))
+            units = meta["units"]
+            for name in units:
+                content[f"state_{name}"]
+            int(content["step"])
+        except Exception as err:
+            raise ScenarioError(f"checkpoint {self.path}: unreadable ({type(err).__name__}: {err}); nothing was run or "
+                                "written. Expected a checkpoint.npz written by `flapfoil run --checkpoint-every`: "
+                                "restore it, or remove it and start the run again") from None
+        if meta.get("digest") != self.digest:
+            raise ScenarioError(f"checkpoint {self.path}: made for another scenario (digest {meta.get('digest')}, "
+                                f"this one {self.digest}); expected the scenario the run started with")
+        self._content = content
+        return self
+
+    def restore(self, units, data, names):
+        z = self._content if self._content is not None else self.load()._content
+        if list(z["names"]) != list(names):
+            raise ScenarioError(f"checkpoint {self.path}: recorded variables differ from this run's")
+        k = int(z["step"])
+        data[: k + 1] = z["data"]
+        for name, u in units.items():
+            blob = z[f"state_{name}"].tobytes()
+            u.slave.setFMUstate(u.slave.deSerializeFMUstate(blob))
         return k
-
-
-class _ProgressBar:
-    """Simulated time with the speed in multiples of real time (tqdm), when asked for."""
-
-    def __init__(self, duration, enabled):
-        self.bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=round(duration), unit="s sim", desc="co-simulation", leave=False)
-            self.last = 0
-
-    def update(self, t, wall):
-        if self.bar is not None and round(t) > self.last:
-            self.bar.update(round(t) - self.last)
-            self.last = round(t)
-            if wall > 0:
-                self.bar.set_postfix_str(f"{t / wall:.0f}x real time", refresh=False)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()

@@ -180,7 +180,7 @@ def load_scenario_from(scenario):
     ({"theta": "cmd", "yaw": "hv"}, r"unknown roles \['yaw'\]"),
 ])
 def test_a_wrong_mapping_is_a_clear_error(foreign_fmu, variables, message):
-    scenario = short("paper_ss5_10p6kn", 10.0)
+    scenario = short("paper_ss5_10p6kn", 30.0)
     scenario.controller.fmu = {"path": str(foreign_fmu), "variables": variables}
     with pytest.raises(ScenarioError, match=message) as err:
         run_scenario(load_scenario_from(scenario), write=False)
