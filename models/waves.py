@@ -1,14 +1,22 @@
-"""Irregular long-crested head seas: spectra, sea states and realisations.
+"""Irregular seas from any heading: spectra, sea states and realisations.
 
 One sea, one place: every unit that needs the waves (hull excitation, wing
 inflow, plots, statistics) builds its :class:`WaveComponents` from the same
 few parameters through :meth:`SeaState.components`, so they all see one sea.
 
-Conventions (see :mod:`constants`): deep water, waves travel toward -x (head
-seas for a ship advancing along +x).  In earth-fixed coordinates X the
-elevation is   eta(X, t) = sum_i a_i cos(w_i t + k_i X + phi_i);
-a ship-fixed point x sits at X = x + U t, so there
-    eta(x, t) = sum_i a_i cos(w_e,i t + k_i x + phi_i),   w_e = w + k U.
+Conventions (see :mod:`constants`): deep water; a component travels in the
+direction beta (the wave heading, Capytaine's ``wave_direction``) measured
+from +x toward +y (port): beta = 180 deg travels toward -x (head seas for a
+ship advancing along +x), 90 deg toward +y (beam seas from starboard), 0 deg
+with the ship (following seas).  In earth-fixed coordinates (X, Y)
+    eta(X, Y, t) = sum_i a_i cos(w_i t - k_i (X cos beta + Y sin beta) + phi_i);
+a ship-fixed point (x, y) sits at X = x + U t, so there
+    eta(x, y, t) = sum_i a_i cos(w_e,i t - k_i (x cos beta + y sin beta) + phi_i),
+    w_e = w - k U cos beta          (head seas: w + k U, beam seas: w).
+In following seas w_e may be negative: the sums stay right as written (cos is
+even), a frequency-domain use takes |w_e| and the conjugate amplitude.
+Head seas keep the original head-sea expressions exactly (same numbers, bit
+for bit); other headings take the general ones.
 
 numpy only: embedded in the FMUs.
 """
@@ -34,10 +42,34 @@ def deep_water_wavenumber(omega):
     return np.asarray(omega, dtype=float) ** 2 / GRAVITY
 
 
+def direction_cosines(heading_deg):
+    """(cos beta, sin beta) of a wave heading [deg], exact (0, +-1) at multiples of 90 deg.
+
+    Scalar or array.  Exact values keep beam seas free of a 6e-17 k U term and head seas on the
+    head-sea expressions.
+    """
+    h = np.mod(np.asarray(heading_deg, dtype=float), 360.0)
+    c, s = np.cos(np.radians(h)), np.sin(np.radians(h))
+    quarter = np.isclose(np.mod(h, 90.0), 0.0, rtol=0.0, atol=1e-12)
+    c = np.where(quarter, np.round(c), c)
+    s = np.where(quarter, np.round(s), s)
+    if c.ndim == 0:
+        return float(c), float(s)
+    return c, s
+
+
+def check_heading(name, value):
+    """A wave heading [deg] as a float in [0, 360); one clear error otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name} = {value!r}: expected a wave heading in degrees (180 head seas, 90 beam seas from"
+                         " starboard, 0 following seas)")
+    return float(value) % 360.0
+
+
 def encounter_frequency(omega, speed, heading_deg=180.0):
     """Encounter frequency w_e = w - k U cos(beta) [rad/s]; head seas beta = 180 deg give w + kU."""
     omega = np.asarray(omega, dtype=float)
-    return omega - deep_water_wavenumber(omega) * speed * math.cos(math.radians(heading_deg))
+    return omega - deep_water_wavenumber(omega) * speed * direction_cosines(heading_deg)[0]
 
 
 def wave_frequency_from_encounter(omega_e, speed):
@@ -114,12 +146,15 @@ class WaveSpectrum:
 
 @dataclass(frozen=True)
 class WaveComponents:
-    """A finite sum of regular head-sea components: the one realisation of a sea.
+    """A finite sum of regular components: the one realisation of a sea.
 
     Arrays of equal length: absolute frequency ``omega`` [rad/s], amplitude
     [m], phase [rad], bin width ``delta_omega`` [rad/s] (zero for regular
     waves).  ``ramp_duration`` [s]: a cosine ramp 0 -> 1 on every wave
     quantity over the first seconds avoids start-up transients.
+    ``heading_deg``: the wave heading beta [deg] (180 head seas, 90 beam seas,
+    0 following; module docstring), one value (long-crested) or one per
+    component (short-crested).
     """
 
     omega: np.ndarray
@@ -127,6 +162,7 @@ class WaveComponents:
     phase: np.ndarray
     delta_omega: np.ndarray
     ramp_duration: float = 0.0
+    heading_deg: float | np.ndarray = 180.0
     wavenumber: np.ndarray = field(init=False)
 
     def __post_init__(self):
@@ -140,13 +176,30 @@ class WaveComponents:
         if self.ramp_duration < 0:
             raise ValueError(f"ramp_duration = {self.ramp_duration!r}: expected >= 0 s")
         object.__setattr__(self, "wavenumber", deep_water_wavenumber(self.omega))
+        if np.ndim(self.heading_deg) == 0:
+            heading = check_heading("heading_deg", float(self.heading_deg))
+        else:
+            heading = np.mod(np.asarray(self.heading_deg, dtype=float), 360.0)
+            if heading.shape != (n,) or not np.all(np.isfinite(heading)):
+                raise ValueError(f"heading_deg: expected one finite heading or {n} (one per component), "
+                                 f"got shape {heading.shape}")
+        object.__setattr__(self, "heading_deg", heading)
+        # head seas keep the head-sea expressions (the numbers of every existing scenario, bit for bit)
+        object.__setattr__(self, "_head_seas", np.ndim(heading) == 0 and heading == 180.0)
+        object.__setattr__(self, "_direction", direction_cosines(heading))
 
     def __len__(self):
         return self.omega.size
 
+    @property
+    def long_crested(self):
+        return np.ndim(self.heading_deg) == 0
+
     def encounter_frequency(self, speed):
-        """w_e,i = w_i + k_i U [rad/s] in head seas."""
-        return self.omega + self.wavenumber * speed
+        """w_e,i = w_i - k_i U cos(beta_i) [rad/s] (head seas: w_i + k_i U; may be < 0 in following seas)."""
+        if self._head_seas:
+            return self.omega + self.wavenumber * speed
+        return self.omega - self.wavenumber * speed * self._direction[0]
 
     def ramp(self, t):
         """Cosine ramp factor in [0, 1] at time(s) t [s]."""
@@ -160,21 +213,41 @@ class WaveComponents:
         s = np.clip(t / self.ramp_duration, 0.0, 1.0)
         return 0.5 * (1.0 - np.cos(math.pi * s))
 
-    def complex_amplitudes(self, x=0.0):
-        """c_i such that eta(x, t) = Re sum_i c_i exp(i w_e,i t) at ship-fixed x [m] (e^{+iwt})."""
-        return self.amplitude * np.exp(1j * (self.wavenumber * float(x) + self.phase))
+    def complex_amplitudes(self, x=0.0, y=0.0):
+        """c_i such that eta(x, y, t) = Re sum_i c_i exp(i w_e,i t) at ship-fixed (x, y) [m] (e^{+iwt})."""
+        if self._head_seas:
+            return self.amplitude * np.exp(1j * (self.wavenumber * float(x) + self.phase))
+        cos_b, sin_b = self._direction
+        return self.amplitude * np.exp(1j * (self.phase - self.wavenumber * (float(x) * cos_b + float(y) * sin_b)))
+
+    def velocity_coefficients(self, x=0.0, y=0.0, z=0.0):
+        """Complex amplitudes (u, v, w) of the incident orbital velocity at ship-fixed (x, y, z), z <= 0 [m/s per
+        component, e^{+i w_e t}]: arrays (n,) each.
+
+        Deep-water potential of each component: the velocity is w a e^{kz} along the direction of travel
+        (cos beta, sin beta) in phase with the elevation above the point, and vertically the earth-frame
+        time derivative of that elevation (i w c e^{kz}); the absolute frequency w sets the amplitudes, the
+        encounter frequency the phase advance at a ship-fixed point.  The axes only translate, so these are
+        the velocities in ship axes too.
+        """
+        if np.any(np.asarray(z) > 0):
+            raise ValueError(f"z = {z!r}: the orbital velocity is defined below the calm waterline (z <= 0)")
+        c = self.complex_amplitudes(x, y)
+        horizontal = c * (self.omega * np.exp(self.wavenumber * z))
+        cos_b, sin_b = self._direction
+        return horizontal * cos_b, horizontal * sin_b, c * (1j * self.omega * np.exp(self.wavenumber * z))
 
     def _sum(self, t, c, speed):
         t = np.asarray(t, dtype=float)
         return np.real(np.exp(1j * t[..., None] * self.encounter_frequency(speed)) @ c)
 
-    def elevation(self, t, x=0.0, speed=0.0, ramped=True):
-        """Incident wave elevation [m] at ship-fixed x [m] and time(s) t [s]."""
-        eta = self._sum(t, self.complex_amplitudes(x), speed)
+    def elevation(self, t, x=0.0, speed=0.0, ramped=True, y=0.0):
+        """Incident wave elevation [m] at ship-fixed (x, y) [m] and time(s) t [s]."""
+        eta = self._sum(t, self.complex_amplitudes(x, y), speed)
         return eta * self.ramp(t) if ramped else eta
 
-    def vertical_velocity(self, t, x=0.0, z=0.0, speed=0.0, ramped=True):
-        """Incident vertical orbital velocity [m/s] at ship-fixed (x, z), z <= 0.
+    def vertical_velocity(self, t, x=0.0, z=0.0, speed=0.0, ramped=True, y=0.0):
+        """Incident vertical orbital velocity [m/s] at ship-fixed (x, y, z), z <= 0.
 
         Component by component the earth-frame time derivative of the
         elevation above the point times e^{kz}: amplitude w a e^{kz} with the
@@ -182,13 +255,24 @@ class WaveComponents:
         """
         if np.any(np.asarray(z) > 0):
             raise ValueError(f"z = {z!r}: the orbital velocity is defined below the calm waterline (z <= 0)")
-        c = self.complex_amplitudes(x) * (1j * self.omega * np.exp(self.wavenumber * z))
+        c = self.complex_amplitudes(x, y) * (1j * self.omega * np.exp(self.wavenumber * z))
         w = self._sum(t, c, speed)
         return w * self.ramp(t) if ramped else w
 
-    def probe(self, x=0.0, z=0.0, speed=0.0):
-        """A :class:`WaveProbe` at ship-fixed (x, z) for fast per-step evaluation."""
-        return WaveProbe(self, x, z, speed)
+    def orbital_velocity(self, t, x=0.0, y=0.0, z=0.0, speed=0.0, ramped=True):
+        """Incident orbital velocity (u, v, w) [m/s] at ship-fixed (x, y, z), z <= 0, time(s) t [s]:
+        u forward, v to port (the transverse velocity a vertical foil sees), w up."""
+        out = tuple(self._sum(t, c, speed) for c in self.velocity_coefficients(x, y, z))
+        return tuple(q * self.ramp(t) for q in out) if ramped else out
+
+    def transverse_velocity(self, t, x=0.0, y=0.0, z=0.0, speed=0.0, ramped=True):
+        """Incident transverse (+y, to port) orbital velocity [m/s] at ship-fixed (x, y, z), z <= 0."""
+        v = self._sum(t, self.velocity_coefficients(x, y, z)[1], speed)
+        return v * self.ramp(t) if ramped else v
+
+    def probe(self, x=0.0, z=0.0, speed=0.0, y=0.0):
+        """A :class:`WaveProbe` at ship-fixed (x, y, z) for fast per-step evaluation."""
+        return WaveProbe(self, x, z, speed, y)
 
     def spectral_moment(self, order, speed=None):
         """Discrete spectral moment m_n = sum_i a_i^2/2 w^n (w_e^n when ``speed`` is given)."""
@@ -294,17 +378,21 @@ class WaveProbe:
     :meth:`WaveComponents.vertical_velocity`, for the FMUs' per-step use.
     """
 
-    def __init__(self, components: WaveComponents, x=0.0, z=0.0, speed=0.0):
+    def __init__(self, components: WaveComponents, x=0.0, z=0.0, speed=0.0, y=0.0):
         if z > 0:
             raise ValueError(f"z = {z!r}: the probe must be at or below the calm waterline")
         self.components = components
         self.omega_e = components.encounter_frequency(speed)
-        c = components.complex_amplitudes(x)
+        c = components.complex_amplitudes(x, y)
         self._eta = c
         self._w = c * (1j * components.omega * np.exp(components.wavenumber * z))
         self._w_sums = WaveSumsOnSteps(self.omega_e, self._w, components.ramp)
         self._block = None  # the last block of sums and its values as floats
         self._block_values = None
+        # the transverse velocity (a vertical foil's inflow) has its own sums: the vertical path stays as it was
+        self._v_sums = WaveSumsOnSteps(self.omega_e, components.velocity_coefficients(x, y, z)[1], components.ramp)
+        self._v_block = None
+        self._v_block_values = None
 
     def snapshot(self):
         """What the next values depend on beyond the time (JSON-ready)."""
@@ -312,7 +400,25 @@ class WaveProbe:
 
     def restore(self, snap):
         self._w_sums.restore(snap)
+        self._v_sums.restore(snap)
         self._block = None
+        self._v_block = None
+
+    def transverse_velocity(self, t, step=0.0):
+        """Transverse (+y) orbital velocity at the point [m/s] at time t [s], ramped (a vertical foil's per-step
+        need); ``step`` as in :meth:`vertical_velocity`."""
+        found = self._v_sums.on_grid(t, step)
+        if found is None:
+            return float(self._v_sums.at(t)[0])
+        return self._cached_column(found, "_v_block")
+
+    def _cached_column(self, found, name):
+        """The value at row m of a block of sums, the block's column kept as floats under ``name``."""
+        block, m = found
+        if block is not getattr(self, name):
+            setattr(self, name, block)
+            setattr(self, name + "_values", block[:, 0].tolist())
+        return getattr(self, name + "_values")[m]
 
     def values(self, t):
         """(elevation above the point [m], vertical velocity at the point [m/s]) at time t [s], ramped."""
@@ -337,7 +443,7 @@ class WaveProbe:
 
 @dataclass(frozen=True)
 class SeaState:
-    """An irregular long-crested head sea: a spectrum and how it is discretised.
+    """An irregular sea from one heading: a spectrum and how it is discretised.
 
     The realisation is fully determined by (spectrum, Hs, Tp, gamma,
     n_components, seed, cut-offs): frequencies are jittered inside equal bins
@@ -347,6 +453,15 @@ class SeaState:
     discrete grid; phases are uniform in [0, 2 pi) from ``seed``.
     The upper cut-off default (5 w_p) is well above the peak because the
     wing's inflow spectrum weights S(w) by w_e^2.
+
+    ``heading_deg``: the mean wave heading beta (180 head seas, the default).
+    ``spreading_s``: None for a long-crested sea; s > 0 spreads the energy as
+    D(theta) ~ cos^{2s}((theta - beta)/2) over |theta - beta| < 180 deg (the
+    cosine-2s spreading of Longuet-Higgins et al. 1963) by giving each
+    frequency component its own direction, drawn from D with a random stream
+    of its own (``[seed, 2]``): the frequencies, amplitudes and phases are
+    those of the long-crested sea of the same seed, and no two components
+    share a frequency (no phase locking, the record still does not repeat).
     """
 
     spectrum: WaveSpectrum = field(default_factory=WaveSpectrum)
@@ -355,6 +470,8 @@ class SeaState:
     ramp_duration: float = 20.0  # s
     omega_min_factor: float = 0.5
     omega_max_factor: float = 5.0
+    heading_deg: float = 180.0
+    spreading_s: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.n_components, int) or self.n_components < 1:
@@ -367,13 +484,20 @@ class SeaState:
                 " expected 0 < min < 1 < max (multiples of the peak frequency)")
         if self.ramp_duration < 0:
             raise ValueError(f"ramp_duration = {self.ramp_duration!r}: expected >= 0 s")
+        object.__setattr__(self, "heading_deg", check_heading("heading_deg", self.heading_deg))
+        if self.spreading_s is not None and not (isinstance(self.spreading_s, (int, float))
+                                                 and math.isfinite(self.spreading_s) and self.spreading_s > 0):
+            raise ValueError(f"spreading_s = {self.spreading_s!r}: expected None (long-crested) or a cos-2s "
+                             "spreading exponent s > 0 (1 to 75 are usual; 75 is nearly long-crested)")
 
     @classmethod
     def from_parameters(cls, spectrum="jonswap", hs=5.0, tp=11.0, gamma=3.3, n_components=200, seed=1,
-                        ramp_duration=20.0, omega_min_factor=0.5, omega_max_factor=5.0):
+                        ramp_duration=20.0, omega_min_factor=0.5, omega_max_factor=5.0, heading_deg=180.0,
+                        spreading_s=None):
         """The flat parameter list every unit receives (FMU parameters, scenario keys)."""
         return cls(WaveSpectrum(spectrum, float(hs), float(tp), float(gamma)), int(n_components), int(seed),
-                   float(ramp_duration), float(omega_min_factor), float(omega_max_factor))
+                   float(ramp_duration), float(omega_min_factor), float(omega_max_factor), float(heading_deg),
+                   None if spreading_s is None else float(spreading_s))
 
     @property
     def omega_range(self):
@@ -391,30 +515,53 @@ class SeaState:
         amplitude = np.sqrt(2.0 * self.spectrum.density(omega) * dw)
         m0_target = self.spectrum.significant_wave_height**2 / 16.0
         amplitude *= math.sqrt(m0_target / np.sum(0.5 * amplitude**2))
-        return WaveComponents(omega, amplitude, phase, dw, self.ramp_duration)
+        if self.spreading_s is None:
+            return WaveComponents(omega, amplitude, phase, dw, self.ramp_duration, self.heading_deg)
+        spread = cos2s_directions(self.spreading_s, n, np.random.default_rng([self.seed, 2]))
+        return WaveComponents(omega, amplitude, phase, dw, self.ramp_duration, self.heading_deg + spread)
+
+
+def cos2s_spreading(theta, s):
+    """Normalised directional spreading D(theta) = C cos^{2s}(theta/2), |theta| <= pi [1/rad] (integral 1)."""
+    theta = np.asarray(theta, dtype=float)
+    # C = Gamma(s + 1) / (2 sqrt(pi) Gamma(s + 1/2))
+    c = math.exp(math.lgamma(s + 1.0) - math.lgamma(s + 0.5)) / (2.0 * math.sqrt(math.pi))
+    return np.where(np.abs(theta) <= math.pi, c * np.abs(np.cos(0.5 * theta)) ** (2.0 * s), 0.0)
+
+
+def cos2s_directions(s, n, rng):
+    """n directions [deg] relative to the mean heading drawn from the cos-2s spreading (inverse CDF on a fine grid)."""
+    theta = np.linspace(-math.pi, math.pi, 20001)
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (cos2s_spreading(theta[1:], s) + cos2s_spreading(theta[:-1], s))
+                                           * np.diff(theta))])
+    cdf /= cdf[-1]
+    return np.degrees(np.interp(rng.uniform(0.0, 1.0, n), cdf, theta))
 
 
 @dataclass(frozen=True)
 class RegularWave:
-    """A regular head wave of height H [m] and frequency w [rad/s] (or wavelength)."""
+    """A regular wave of height H [m] and frequency w [rad/s] (or wavelength) from ``heading_deg`` (180: head)."""
 
     height: float
     omega: float
     phase: float = 0.0
     ramp_duration: float = 20.0
+    heading_deg: float = 180.0
 
     def __post_init__(self):
         _check_positive("height", self.height)
         _check_positive("omega", self.omega)
+        object.__setattr__(self, "heading_deg", check_heading("heading_deg", self.heading_deg))
 
     @classmethod
-    def from_wavelength(cls, height, wavelength, phase=0.0, ramp_duration=20.0):
+    def from_wavelength(cls, height, wavelength, phase=0.0, ramp_duration=20.0, heading_deg=180.0):
         _check_positive("wavelength", wavelength)
-        return cls(height, math.sqrt(2 * math.pi * GRAVITY / wavelength), phase, ramp_duration)
+        return cls(height, math.sqrt(2 * math.pi * GRAVITY / wavelength), phase, ramp_duration, heading_deg)
 
     @property
     def wavelength(self):
         return 2 * math.pi * GRAVITY / self.omega**2
 
     def components(self) -> WaveComponents:
-        return WaveComponents([self.omega], [self.height / 2.0], [self.phase], [0.0], self.ramp_duration)
+        return WaveComponents([self.omega], [self.height / 2.0], [self.phase], [0.0], self.ramp_duration,
+                              self.heading_deg)
