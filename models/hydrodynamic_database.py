@@ -61,11 +61,12 @@ def _solver():
     return cpt.BEMSolver()
 
 
-def _body_with_lid(hull: Hull):
-    """The hull's FloatingBody with an interior lid (removes irregular frequencies)."""
+def _body_with_lid(hull: Hull, body=None):
+    """The hull's FloatingBody (or ``body``, another one on its mesh) with an interior lid (removes irregular
+    frequencies)."""
     import capytaine as cpt
 
-    body = hull.floating_body
+    body = hull.floating_body if body is None else body
     lid = hull.lid if hull.lid is not None else body.mesh.generate_lid(z=-0.02 * hull.draught)
     if lid.nb_faces == 0:  # too coarse a mesh for a lid: irregular frequencies are then above its range anyway
         return body
@@ -258,16 +259,20 @@ def save_database(ds: xr.Dataset, path):
     return path
 
 
-def load_database(path) -> "HydrodynamicDatabase":
+def read_netcdf(path, what="hydrodynamic database") -> xr.Dataset:
+    """A NetCDF file loaded into memory; one clear error naming ``what`` and the path otherwise."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"hydrodynamic database {str(path)!r}: file not found")
+        raise FileNotFoundError(f"{what} {str(path)!r}: file not found")
     try:
         with xr.open_dataset(path) as raw:
-            ds = raw.load()
+            return raw.load()
     except Exception as err:
-        raise ValueError(f"hydrodynamic database {str(path)!r}: not a readable NetCDF file ({err})") from None
-    return HydrodynamicDatabase.from_capytaine_dataset(ds, source=str(path))
+        raise ValueError(f"{what} {str(path)!r}: not a readable NetCDF file ({err})") from None
+
+
+def load_database(path) -> "HydrodynamicDatabase":
+    return HydrodynamicDatabase.from_capytaine_dataset(read_netcdf(path), source=str(path))
 
 
 @dataclass(frozen=True)
