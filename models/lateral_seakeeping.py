@@ -88,6 +88,26 @@ def roll_natural_frequency(db: LateralDatabase, speed=0.0, coupled=True, tol=1e-
     raise RuntimeError(f"roll natural frequency: the fixed point did not converge (last {w:.6g} rad/s)")
 
 
+def roll_mode(db: LateralDatabase, speed, viscous_roll_damping=0.0, extra_damping=None, extra_stiffness=None):
+    """(damped frequency [rad/s], fraction of critical) of the coupled sway-roll-yaw roll mode.
+
+    Eigenvalues of the free equations with the coefficients held at the coupled natural frequency: the
+    complex pair lambda = -zeta w_n +- i w_n sqrt(1 - zeta^2) (sway and yaw, with no restoring, give the
+    real eigenvalues).  This is the damping a roll decay of the free ship shows, which the roll-roll B44
+    alone does not give: sway follows roll and takes part of the radiated energy off it.
+    """
+    wn = roll_natural_frequency(db, speed, coupled=True)
+    A, B = db.radiation(speed, [wn])
+    MA = db.mass_matrix() + A[0]
+    Bt = B[0] + _viscous_matrix(viscous_roll_damping, 1)[0] + (0.0 if extra_damping is None else extra_damping)
+    Ct = db.restoring_matrix() + (0.0 if extra_stiffness is None else extra_stiffness)
+    inv = np.linalg.inv(MA)
+    state = np.block([[np.zeros((3, 3)), np.eye(3)], [-inv @ Ct, -inv @ Bt]])
+    lam = np.linalg.eigvals(state)
+    lam = lam[np.argmax(np.abs(lam.imag))]
+    return float(abs(lam.imag)), float(-lam.real / abs(lam))
+
+
 def roll_period_formula(db: LateralDatabase, omega_e, speed=0.0):
     """2 pi sqrt((I44 + A44(w_e)) / (rho g V GM)) [s] with the database's own I44, A44, V and GM."""
     i44 = roll_inertia(db, speed, omega_e, coupled=False)
@@ -146,3 +166,85 @@ def damping_from_decay(t, phi, inertia, stiffness):
     b1 = intercept * 2 * stiffness / (math.pi * w)
     b2 = slope * 3 * stiffness / (4 * w * w)
     return b1, b2, period
+
+
+# --- the paper's ship: the figures of docs/lateral_motions.md ----------------------------------------
+
+def vertical_foil_terms(db: LateralDatabase, foil, feathering, omega, speed, heading_deg):
+    """(damping, stiffness, excitation) a linearised :class:`~.oriented_foil.OrientedFoil` adds to sway-roll-yaw,
+    its inflow the incident velocity along its normal at its centre per metre of wave amplitude."""
+    from .oriented_foil import linear_foil_terms
+    from .waves import WaveComponents
+
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    unit = WaveComponents(omega, np.ones_like(omega), np.zeros_like(omega), np.zeros_like(omega), 0.0, heading_deg)
+    _, v_y, v_z = unit.velocity_coefficients(*foil.position)
+    return linear_foil_terms(foil, feathering, foil.sin_g * v_y + foil.cos_g * v_z, modes=LATERAL)
+
+
+def paper_ship_figures(db: LateralDatabase | None = None, speed_kn=10.6, roll_amplitude_deg=5.0):
+    """The paper ship's roll figures at one speed (dict): natural periods, damping components, RAO peaks.
+
+    Viscous damping: Ikeda's friction + eddy + lift at the coupled natural frequency and ``roll_amplitude_deg``,
+    held constant over frequency in the RAOs; wave damping from the BEM.  The vertical foil: the paper's wing
+    geometry, span vertical under midship, its centre 3.2 m below the keel line's 2.8 m (0.2 m clearance to the
+    root), the paper's pitch law w = 0.5, linear lift.
+    """
+    from .constants import KNOT
+    from .hull_geometry import PAPER_HYDROSTATICS as P
+    from .hull_geometry import series60_like_form
+    from .lateral_hydrodynamics import default_lateral_database_path, load_lateral_database
+    from .oriented_foil import OrientedFoil
+    from .roll_damping import IkedaRollDamping, critical_fraction, nondimensional_roll_damping
+
+    db = db or load_lateral_database(default_lateral_database_path("paper_ship"))
+    a = db.dataset.attrs
+    U = speed_kn * KNOT
+    c44 = float(db.restoring_matrix()[ROLL, ROLL])
+    out = {"speed_kn": speed_kn, "gm_m": a["gm_m"], "gm_from_mesh_m": a["gm_from_mesh_m"]}
+    for U_, tag in ((0.0, "zero_speed"), (U, "at_speed")):
+        wu, wc = roll_natural_frequency(db, U_, coupled=False), roll_natural_frequency(db, U_, coupled=True)
+        out[f"roll_period_roll_only_{tag}_s"] = 2 * math.pi / wu
+        out[f"roll_period_formula_{tag}_s"] = roll_period_formula(db, wu, U_)
+        out[f"roll_period_free_ship_{tag}_s"] = 2 * math.pi / wc
+    wn = roll_natural_frequency(db, U, coupled=True)
+    inertia = roll_inertia(db, U, wn, coupled=True)
+    form = series60_like_form(P["length_m"], P["beam_m"], P["draught_m"])
+    cb = a["displacement_volume_m3"] / (a["length_m"] * a["beam_m"] * a["draught_m"])
+    ikeda = IkedaRollDamping.from_form(form, cb, -a["vcg_m"])
+    phi_a = math.radians(roll_amplitude_deg)
+    comps = ikeda.components(wn, phi_a, U)
+    comps["wave (BEM)"] = float(db.radiation(U, [wn])[1][0, ROLL, ROLL])
+    mass = a["rho"] * a["displacement_volume_m3"]
+    out["natural_frequency_rad_s"] = wn
+    out["damping_N_m_s"] = comps
+    out["damping_critical_fraction"] = {k: critical_fraction(v, inertia, c44) for k, v in comps.items()}
+    out["damping_nondimensional"] = {k: nondimensional_roll_damping(v, mass, a["beam_m"], a["g"]) for k, v in comps.items()}
+    viscous = comps["friction"] + comps["eddy"] + comps["lift"]
+    out["free_ship_roll_mode_critical_fraction"] = {"wave only": roll_mode(db, U)[1],
+                                                    "wave + Ikeda": roll_mode(db, U, viscous)[1]}
+    w = np.linspace(0.5 * wn, 1.5 * wn, 2001)
+    foil = OrientedFoil(position=(0.0, 0.0, -(a["draught_m"] + 0.2 + 3.0)), dihedral_deg=90.0, speed=U,
+                        rotation_centre=(a["rotation_centre_x_m"], a["rotation_centre_z_m"]))
+    for heading in (90.0, 150.0):
+        ok = encounter_frequency(w, U, heading) <= db.dataset.radiation_omega.values[-1]
+        for label, extra in (("without_foil", {}), ("with_vertical_foil", None)):
+            if extra is None:
+                d, c, f = vertical_foil_terms(db, foil, 0.5, w[ok], U, heading)
+                extra = {"extra_damping": d, "extra_stiffness": c, "extra_excitation": f}
+            if heading == 90.0 and label == "with_vertical_foil":
+                out["free_ship_roll_mode_critical_fraction"]["wave + Ikeda + vertical foil"] = roll_mode(
+                    db, U, viscous, extra["extra_damping"], extra["extra_stiffness"])[1]
+            rao = lateral_raos(db, U, heading, w[ok], viscous_roll_damping=viscous, **extra)
+            r = np.abs(rao["roll"].values)
+            i = int(np.argmax(r))
+            out[f"roll_rao_peak_{heading:g}deg_{label}"] = {
+                "omega_rad_s": float(w[ok][i]), "encounter_omega_rad_s": float(rao.encounter_omega.values[i]),
+                "roll_deg_per_m": math.degrees(float(r[i]))}
+    return out
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps(paper_ship_figures(), indent=2))

@@ -13,8 +13,9 @@ from flapfoil.models.lateral_hydrodynamics import (FIVE_DOFS, LateralDatabase, L
                                                    build_lateral_database, load_lateral_database,
                                                    save_lateral_database, strip_theory_lateral_speed_correction,
                                                    transverse_metacentric_height)
-from flapfoil.models.lateral_seakeeping import (damping_from_decay, lateral_raos, roll_decay, roll_inertia,
-                                                roll_natural_frequency, roll_period_formula)
+from flapfoil.models.lateral_seakeeping import (damping_from_decay, lateral_raos, roll_decay, roll_extrema,
+                                                roll_inertia, roll_mode, roll_natural_frequency,
+                                                roll_period_formula)
 from flapfoil.models.roll_damping import (IkedaRollDamping, LinearRollDamping, critical_fraction,
                                           wetted_surface_of_form)
 
@@ -124,6 +125,21 @@ def test_free_coupled_roll_oscillates_at_the_coupled_natural_frequency(lateral_d
     up = np.flatnonzero((roll[:-1] < 0) & (roll[1:] >= 0))
     period = float(np.mean(np.diff(t[up])))
     assert period == pytest.approx(T, rel=2e-3)
+    # damped: the free ship's roll decays at the roll mode's fraction of critical (BEM damping matrix + viscous)
+    bv = 1e5
+    wd, zeta = roll_mode(lateral_db, 0.0, viscous_roll_damping=bv)
+    _, B = lateral_db.radiation(0.0, [wn])
+    Bt = B[0] + np.diag([0.0, bv, 0.0])
+
+    def damped(_, y):
+        return np.r_[y[3:], -inv @ (C @ y[:3] + Bt @ y[3:])]
+
+    sol = solve_ivp(damped, (0, t[-1]), [0, 0.1, 0, 0, 0, 0], t_eval=t, rtol=1e-11, atol=1e-13)
+    tt, amp = roll_extrema(t, sol.y[1])
+    # log decrement per half cycle after the sway transient: pi zeta / sqrt(1 - zeta^2)
+    delta = np.mean(np.log(amp[2:-1] / amp[3:]))
+    assert delta / math.pi / math.sqrt(1 + (delta / math.pi) ** 2) == pytest.approx(zeta, rel=0.03)
+    assert 2 * float(np.mean(np.diff(tt[2:]))) == pytest.approx(2 * math.pi / wd, rel=3e-3)
 
 
 def test_beam_sea_roll_rao_peaks_at_the_natural_frequency(lateral_db):
