@@ -208,3 +208,17 @@ def test_ikeda_components_behave_as_the_method_says():
     assert wetted_surface_of_form(form) == pytest.approx(ikeda.wetted_surface)
     with pytest.raises(ValueError, match="give exactly one of b44"):
         LinearRollDamping()
+
+
+def test_the_committed_paper_ship_database_loads_and_its_beam_sea_roll_peaks_at_the_natural_frequency():
+    from flapfoil.models.lateral_hydrodynamics import default_lateral_database_path
+
+    path = default_lateral_database_path("paper_ship")
+    assert path.stat().st_size < 1_000_000
+    db = load_lateral_database(path)
+    assert db.dataset.attrs["gm_m"] == 0.9 and db.dataset.attrs["n_panels"] == 1100
+    np.testing.assert_allclose(db.headings_deg, np.arange(0, 181, 15), atol=1e-12)
+    wn = roll_natural_frequency(db, U_PAPER, coupled=True)
+    w = np.linspace(0.9, 1.6, 701)
+    peak = w[np.argmax(np.abs(lateral_raos(db, U_PAPER, 90.0, w, viscous_roll_damping=1e5)["roll"].values))]
+    assert peak == pytest.approx(wn, rel=0.02)
