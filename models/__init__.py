@@ -7,6 +7,10 @@ waves                wave spectra, sea states and their realisations
 hull_geometry        hull forms (Wigley, Series-60-like), meshes, hydrostatics
 hydrodynamic_database  BEM (Capytaine) radiation/excitation database and readers
 seakeeping           frequency-domain heave-pitch RAOs
+lateral_hydrodynamics  sway-roll-yaw BEM database, excitation at every heading
+roll_damping         Ikeda's viscous roll damping, a user's linear damping
+lateral_seakeeping   sway-roll-yaw RAOs, roll natural period, roll decay
+oriented_foil        the flapping foil at any orientation (the vertical foil)
 
 Modules used inside the FMUs (waves, constants and the time-domain models)
 import only numpy and use relative imports, so the FMU build can embed them
