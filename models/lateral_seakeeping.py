@@ -168,18 +168,69 @@ def damping_from_decay(t, phi, inertia, stiffness):
     return b1, b2, period
 
 
+def lateral_sea_statistics(db: LateralDatabase, waves, speed, *, viscous_roll_damping=0.0, foil=None,
+                           feathering=0.5):
+    """Linear statistics of sway, roll and yaw in a long-crested sea given as components (the realisation the
+    time domain uses), optionally with a linearised vertical foil under the paper's law.
+
+    Significant values are 4 sqrt(m0); the foil's mean thrust is the second-order mean
+    G sum_i a_i^2/2 Re(alpha_i conj(phi_i)) (as for the bow wing) and its roll moment RMS that of
+    J_roll F_n with F_n = G alpha.  Components outside the database's wave frequencies, or whose encounter
+    frequency leaves its radiation range, are left out; ``excluded_energy_fraction`` says how much of m0.
+    """
+    if not waves.long_crested:
+        raise ValueError("lateral_sea_statistics: expected a long-crested sea (one heading)")
+    heading = float(waves.heading_deg)
+    w = waves.omega
+    we = waves.encounter_frequency(speed)
+    grid = db.dataset.radiation_omega.values
+    ok = (w >= db.omega[0]) & (w <= db.omega[-1]) & (we >= grid[0]) & (we <= grid[-1])
+    a2 = 0.5 * waves.amplitude[ok] ** 2
+    extra = {}
+    if foil is not None:
+        d, c, f = vertical_foil_terms(db, foil, feathering, w[ok], speed, heading)
+        extra = {"extra_damping": d, "extra_stiffness": c, "extra_excitation": f}
+    rao = lateral_raos(db, speed, heading, w[ok], viscous_roll_damping=viscous_roll_damping, **extra)
+    out = {f"{name}_significant_{unit}": 4 * float(np.sqrt(np.sum(a2 * np.abs(rao[name].values) ** 2)))
+           for name, unit in (("sway", "m"), ("roll", "rad"), ("yaw", "rad"))}
+    out["excluded_energy_fraction"] = float(1 - np.sum(a2) / np.sum(0.5 * waves.amplitude**2))
+    if foil is not None:
+        from .oriented_foil import MODES
+
+        idx = [MODES.index(m) for m in LATERAL]
+        q = np.stack([rao["sway"].values, rao["roll"].values, rao["yaw"].values], axis=-1)
+        e = rao.encounter_omega.values
+        zn = q @ foil.normal_row[idx]
+        p = q @ foil.pitch_row[idx]
+        zdot = 1j * e * zn
+        phi = (incident_normal_velocity(foil, w[ok], heading) - zdot) / foil.speed
+        alpha = feathering * zdot / foil.speed - p + phi
+        G = foil.linear_gain()
+        out["foil_mean_thrust_N"] = float(G * np.sum(a2 * np.real(alpha * np.conj(phi))))
+        out["foil_roll_moment_rms_N_m"] = float(np.sqrt(np.sum(a2 * np.abs(foil.normal_row[2] * G * alpha) ** 2)))
+        out["foil_angle_of_attack_rms_rad"] = float(np.sqrt(np.sum(a2 * np.abs(alpha) ** 2)))
+    return out
+
+
 # --- the paper's ship: the figures of docs/lateral_motions.md ----------------------------------------
 
 def vertical_foil_terms(db: LateralDatabase, foil, feathering, omega, speed, heading_deg):
     """(damping, stiffness, excitation) a linearised :class:`~.oriented_foil.OrientedFoil` adds to sway-roll-yaw,
     its inflow the incident velocity along its normal at its centre per metre of wave amplitude."""
     from .oriented_foil import linear_foil_terms
+
+    return linear_foil_terms(foil, feathering, incident_normal_velocity(foil, omega, heading_deg), modes=LATERAL)
+
+
+def incident_normal_velocity(foil, omega, heading_deg):
+    """Complex incident velocity along the foil's normal at its centre per metre of wave amplitude at the origin
+    (e^{+i w_e t}), (n,)."""
     from .waves import WaveComponents
 
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     unit = WaveComponents(omega, np.ones_like(omega), np.zeros_like(omega), np.zeros_like(omega), 0.0, heading_deg)
     _, v_y, v_z = unit.velocity_coefficients(*foil.position)
-    return linear_foil_terms(foil, feathering, foil.sin_g * v_y + foil.cos_g * v_z, modes=LATERAL)
+    return foil.sin_g * v_y + foil.cos_g * v_z
 
 
 def paper_ship_figures(db: LateralDatabase | None = None, speed_kn=10.6, roll_amplitude_deg=5.0):
@@ -241,6 +292,13 @@ def paper_ship_figures(db: LateralDatabase | None = None, speed_kn=10.6, roll_am
             out[f"roll_rao_peak_{heading:g}deg_{label}"] = {
                 "omega_rad_s": float(w[ok][i]), "encounter_omega_rad_s": float(rao.encounter_omega.values[i]),
                 "roll_deg_per_m": math.degrees(float(r[i]))}
+    from .waves import SeaState
+
+    for heading in (90.0, 150.0):
+        sea = SeaState.from_parameters(hs=5.0, tp=11.0, heading_deg=heading).components()
+        out[f"sea_state_5_{heading:g}deg"] = {
+            "without_foil": lateral_sea_statistics(db, sea, U, viscous_roll_damping=viscous),
+            "with_vertical_foil": lateral_sea_statistics(db, sea, U, viscous_roll_damping=viscous, foil=foil)}
     return out
 
 

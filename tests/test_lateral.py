@@ -222,3 +222,36 @@ def test_the_committed_paper_ship_database_loads_and_its_beam_sea_roll_peaks_at_
     w = np.linspace(0.9, 1.6, 701)
     peak = w[np.argmax(np.abs(lateral_raos(db, U_PAPER, 90.0, w, viscous_roll_damping=1e5)["roll"].values))]
     assert peak == pytest.approx(wn, rel=0.02)
+
+
+def test_vertical_foil_mean_thrust_of_the_linear_reference_is_the_time_average_of_the_foil_model(lateral_db):
+    # one small regular wave at 150 deg: drive OrientedFoil (the time-domain force model) with the hull motion of
+    # the frequency-domain solution and the wave's own transverse velocity; its cycle-mean thrust and roll moment
+    # amplitude are the linear reference's
+    from flapfoil.models.lateral_seakeeping import lateral_sea_statistics, vertical_foil_terms
+    from flapfoil.models.oriented_foil import HullMotion, OrientedFoil
+    from flapfoil.models.waves import RegularWave
+
+    a = 0.01
+    wave = RegularWave(2 * a, 1.0, 0.0, 0.0, heading_deg=150.0).components()
+    foil = OrientedFoil(position=(0.0, 0.0, -6.0), dihedral_deg=90.0, speed=U_PAPER, rotation_centre=(-0.264, -1.0))
+    stats = lateral_sea_statistics(lateral_db, wave, U_PAPER, viscous_roll_damping=1e5, foil=foil)
+    d, c, f = vertical_foil_terms(lateral_db, foil, 0.5, wave.omega, U_PAPER, 150.0)
+    rao = lateral_raos(lateral_db, U_PAPER, 150.0, wave.omega, viscous_roll_damping=1e5, extra_damping=d,
+                       extra_stiffness=c, extra_excitation=f)
+    q = a * np.array([complex(rao[n].values[0]) for n in ("sway", "roll", "yaw")])
+    we = float(rao.encounter_omega.values[0])
+    t = np.linspace(0, 2 * math.pi / we, 400, endpoint=False)
+    ph = np.exp(1j * we * t)
+    disp, vel = np.real(np.outer(ph, q)), np.real(np.outer(1j * we * ph, q))
+    _, vy, vz = wave.orbital_velocity(t, *foil.position, speed=U_PAPER, ramped=False)
+    thrust, roll = [], []
+    for k in range(t.size):
+        m = HullMotion((disp[k, 0], 0, disp[k, 1], 0, disp[k, 2]), (vel[k, 0], 0, vel[k, 1], 0, vel[k, 2]))
+        zn_dot = foil.kinematics(m, 0.0).heave_velocity
+        out = foil.forces(m, 0.5 * math.atan(zn_dot / U_PAPER), incident_velocity=(vy[k], vz[k]))
+        thrust.append(out["thrust"])
+        roll.append(out["roll_moment"])
+    assert np.mean(thrust) == pytest.approx(stats["foil_mean_thrust_N"], rel=0.01)
+    assert np.std(roll) == pytest.approx(stats["foil_roll_moment_rms_N_m"], rel=0.01)
+    assert stats["foil_mean_thrust_N"] > 0
