@@ -210,22 +210,28 @@ class HullFit:
     excitation: np.ndarray = None  # (n, 2) complex, e^{+iwt}, per m of amplitude at the origin
     rotation_centre: tuple = (0.0, 0.0)
     length: float = 0.0
+    dofs: tuple = DOFS  # the modes, in the order of the matrices (heave-pitch, or the lateral ones)
+
+    @property
+    def n_dofs(self):
+        return len(self.dofs)
 
     @property
     def speed_damping(self):
-        return np.array([[self.entries[(i, j)].damping for j in range(2)] for i in range(2)])
+        return np.array([[self.entries[(i, j)].damping for j in range(self.n_dofs)] for i in range(self.n_dofs)])
 
     @property
     def speed_stiffness(self):
-        return np.array([[self.entries[(i, j)].stiffness for j in range(2)] for i in range(2)])
+        return np.array([[self.entries[(i, j)].stiffness for j in range(self.n_dofs)] for i in range(self.n_dofs)])
 
     def memory_state_space(self):
-        """(A, B, C) of the 2-input (velocities), 2-output (forces) memory system."""
-        parts = {(i, j): self.entries[(i, j)].realisation() for i in range(2) for j in range(2)}
+        """(A, B, C) of the n-input (velocities), n-output (forces) memory system."""
+        nd = self.n_dofs
+        parts = {(i, j): self.entries[(i, j)].realisation() for i in range(nd) for j in range(nd)}
         n = sum(p[0].shape[0] for p in parts.values())
         A = np.zeros((n, n))
-        B = np.zeros((n, 2))
-        C = np.zeros((2, n))
+        B = np.zeros((n, nd))
+        C = np.zeros((nd, n))
         k = 0
         for (i, j), (a, b, c) in parts.items():
             m = a.shape[0]
@@ -236,9 +242,9 @@ class HullFit:
         return A, B, C
 
     def impedance(self, omega_e):
-        """Fitted Z(iw) = iw A_inf + b + c/(iw) + K(iw), shape (n, 2, 2)."""
+        """Fitted Z(iw) = iw A_inf + b + c/(iw) + K(iw), shape (n, n_dofs, n_dofs)."""
         s = 1j * np.asarray(omega_e, dtype=float)
-        z = np.zeros((s.size, 2, 2), dtype=complex)
+        z = np.zeros((s.size, self.n_dofs, self.n_dofs), dtype=complex)
         for (i, j), e in self.entries.items():
             z[:, i, j] = s * self.added_mass_infinite[i, j] + e.impedance(s)
         return z
@@ -253,12 +259,13 @@ class HullFit:
         def entry(e):
             return {"poles_re": [p.real for p in e.poles], "poles_im": [p.imag for p in e.poles],
                     "residues": list(map(float, e.residues)), "damping": e.damping, "stiffness": e.stiffness}
+        extra = {} if tuple(self.dofs) == DOFS else {"dofs": list(self.dofs)}  # heave-pitch files as they were
         return {
-            "format": FIT_FORMAT, "hull": self.hull, "speed_m_s": self.speed,
+            **extra, "format": FIT_FORMAT, "hull": self.hull, "speed_m_s": self.speed,
             "length_m": self.length, "rotation_centre": list(self.rotation_centre),
             "mass_matrix": self.mass_matrix.tolist(), "added_mass_infinite": self.added_mass_infinite.tolist(),
             "restoring": self.restoring.tolist(),
-            "entries": {f"{DOFS[i]}-{DOFS[j]}": entry(e) for (i, j), e in self.entries.items()},
+            "entries": {f"{self.dofs[i]}-{self.dofs[j]}": entry(e) for (i, j), e in self.entries.items()},
             "memory_state_space": {k: v.tolist() for k, v in zip("ABC", self.memory_state_space())},
             "excitation_omega": self.excitation_omega.tolist(),
             "excitation_re": self.excitation.real.tolist(), "excitation_im": self.excitation.imag.tolist(),
@@ -271,14 +278,15 @@ class HullFit:
     @classmethod
     def from_dict(cls, d):
         entries = {}
+        dofs = tuple(d.get("dofs", DOFS))
         for key, e in d["entries"].items():
-            i, j = (DOFS.index(x) for x in key.split("-"))
+            i, j = (dofs.index(x) for x in key.split("-"))
             poles = [complex(r, m) for r, m in zip(e["poles_re"], e["poles_im"])]
             entries[(i, j)] = EntryFit(poles, np.array(e["residues"]), e["damping"], e["stiffness"])
         return cls(d["hull"], d["speed_m_s"], np.array(d["mass_matrix"]), np.array(d["added_mass_infinite"]),
                    np.array(d["restoring"]), entries, d.get("report", {}), np.array(d["excitation_omega"]),
                    np.array(d["excitation_re"]) + 1j * np.array(d["excitation_im"]),
-                   tuple(d.get("rotation_centre", (0.0, 0.0))), d.get("length_m", 0.0))
+                   tuple(d.get("rotation_centre", (0.0, 0.0))), d.get("length_m", 0.0), dofs)
 
 
 #: Upper end of the fitting band in w_e sqrt(L/g).  Above it (encounter wavelengths
@@ -305,33 +313,51 @@ def fit_hull(db: HydrodynamicDatabase, speed, tolerance=0.005, max_pairs=8, band
         a_inf = ds.added_mass_infinite_frequency.values.astype(float)
     else:  # e.g. a WAMIT file without the PER = 0 block: take the highest frequency
         a_inf = A[-1]
-    z = B + 1j * omega_e[:, None, None] * (A - a_inf)
-    entries, report_entries = {}, {}
-    for i in range(2):
-        for j in range(2):
-            constrained = bool(speed == 0.0 or (i == 0 and j == 0))
-            fit, err, n = fit_entry(omega_e, z[:, i, j], constrained, tolerance, max_pairs)
-            entries[(i, j)] = fit
-            report_entries[f"{DOFS[i]}-{DOFS[j]}"] = {
-                "states": n, "relative_error": err, "constrained_K0_zero": constrained,
-                "K0": fit.memory_at_zero(), "high_frequency_damping": fit.damping, "speed_stiffness": fit.stiffness,
-                "max_pole_real_part": max((p.real for p in fit.poles), default=-math.inf)}
+    constrained = np.full((2, 2), speed == 0.0)
+    constrained[0, 0] = True  # heave-heave has no speed term
+    entries, report_entries = fit_entries(omega_e, A, B, a_inf, constrained, DOFS, tolerance, max_pairs)
     hf = HullFit(db.hull_name, float(speed), db.mass_matrix(), a_inf, db.restoring_matrix(), entries,
                  excitation_omega=db.omega, excitation=db.excitation(speed),
                  rotation_centre=db.rotation_centre, length=float(ds.attrs.get("length_m", 0.0)))
+    hf.report = fit_report(hf, omega_e, A, B, tolerance, report_entries)
+    return hf
+
+
+def fit_entries(omega_e, A, B, a_inf, constrained, dofs, tolerance=0.005, max_pairs=8):
+    """Fit every entry of Z = B + i w_e (A - A_inf); constrained[i, j]: b = c = 0 and K(0) = 0 for that entry.
+
+    Returns ({(i, j): EntryFit}, per-entry report)."""
+    z = B + 1j * omega_e[:, None, None] * (A - a_inf)
+    entries, report_entries = {}, {}
+    n = len(dofs)
+    for i in range(n):
+        for j in range(n):
+            c = bool(constrained[i][j])
+            fit, err, n_states = fit_entry(omega_e, z[:, i, j], c, tolerance, max_pairs)
+            entries[(i, j)] = fit
+            report_entries[f"{dofs[i]}-{dofs[j]}"] = {
+                "states": n_states, "relative_error": err, "constrained_K0_zero": c,
+                "K0": fit.memory_at_zero(), "high_frequency_damping": fit.damping, "speed_stiffness": fit.stiffness,
+                "max_pole_real_part": max((p.real for p in fit.poles), default=-math.inf)}
+    return entries, report_entries
+
+
+def fit_report(hf: HullFit, omega_e, A, B, tolerance, report_entries):
+    """Errors of the fitted A and B against the data, stability and passivity of the memory over the band."""
     a_fit, b_fit = hf.added_mass_and_damping(omega_e)
     err_a = np.max(np.abs(a_fit - A), axis=0) / np.maximum(np.max(np.abs(A), axis=0), 1e-30)
     err_b = np.max(np.abs(b_fit - B), axis=0) / np.maximum(np.max(np.abs(B), axis=0), 1e-30)
     Am, Bm, Cm = hf.memory_state_space()
     # passivity of the memory: the Hermitian part of K(iw) over the band
     s = 1j * omega_e
-    K = np.zeros((s.size, 2, 2), dtype=complex)
-    for (i, j), e in entries.items():
+    n = hf.n_dofs
+    K = np.zeros((s.size, n, n), dtype=complex)
+    for (i, j), e in hf.entries.items():
         K[:, i, j] = e.memory(s)
     herm = 0.5 * (K + np.conj(np.transpose(K, (0, 2, 1))))
     min_eig = np.linalg.eigvalsh(herm).min(axis=1)
-    diag_min = [float(K[:, i, i].real.min()) for i in range(2)]
-    hf.report = {
+    diag_min = [float(K[:, i, i].real.min()) for i in range(n)]
+    return {
         "tolerance": tolerance, "states": int(Am.shape[0]),
         "band_rad_s": [float(omega_e.min()), float(omega_e.max())],
         "added_mass_relative_error": err_a.tolist(), "damping_relative_error": err_b.tolist(),
@@ -342,7 +368,6 @@ def fit_hull(db: HydrodynamicDatabase, speed, tolerance=0.005, max_pairs=8, band
         "passive_over_band": bool(min_eig.min() >= -1e-9 * np.abs(K).max()),
         "entries": report_entries,
     }
-    return hf
 
 
 def fit_all_speeds(db: HydrodynamicDatabase, tolerance=0.005):
@@ -358,3 +383,34 @@ def save_fits(fits, path):
     tmp.write_text(json.dumps(payload))
     tmp.replace(path)
     return path
+
+
+#: lateral entries free of speed terms under strip theory (sway and roll coefficients): K(0) = 0 held there
+_LATERAL_WITHOUT_SPEED_TERMS = {(0, 0), (0, 1), (1, 0), (1, 1)}
+
+
+def fit_lateral(db, speed, heading_deg=90.0, tolerance=0.005, max_pairs=8, band_max=None) -> HullFit:
+    """Fit the sway-roll-yaw radiation memory of a :class:`~.lateral_hydrodynamics.LateralDatabase` at any
+    forward speed [m/s] (its strip-theory speed terms make the yaw row and column speed-dependent: constant
+    damping, U^2 A22 / w_e^2 stiffness in A66 and memory with K(0) != 0 there, as for pitch); the excitation
+    stored with the fit is that of waves from ``heading_deg``.  The same report as :func:`fit_hull`."""
+    from .lateral_hydrodynamics import LATERAL
+
+    grid = db.dataset.radiation_omega.values.astype(float)
+    length = float(db.dataset.attrs.get("length_m", 0.0))
+    if band_max is None:
+        band_max = BAND_MAX_NONDIMENSIONAL * math.sqrt(9.81 / length) if length > 0 else np.inf
+    omega_e = grid[grid <= band_max]
+    A, B = db.radiation(speed, omega_e)
+    sel = {"influenced_dof": list(LATERAL), "radiating_dof": list(LATERAL)}
+    a_inf = db.dataset.added_mass_infinite_frequency.sel(**sel).values.astype(float)
+    constrained = [[speed == 0.0 or (i, j) in _LATERAL_WITHOUT_SPEED_TERMS for j in range(3)] for i in range(3)]
+    entries, report_entries = fit_entries(omega_e, A, B, a_inf, constrained, LATERAL, tolerance, max_pairs)
+    attrs = db.dataset.attrs
+    hf = HullFit(db.hull_name, float(speed), db.mass_matrix(), a_inf, db.restoring_matrix(), entries,
+                 excitation_omega=db.omega, excitation=db.excitation(speed, heading_deg),
+                 rotation_centre=(float(attrs["rotation_centre_x_m"]), float(attrs["rotation_centre_z_m"])),
+                 length=length, dofs=LATERAL)
+    hf.report = fit_report(hf, omega_e, A, B, tolerance, report_entries)
+    hf.report["excitation_heading_deg"] = float(heading_deg)
+    return hf

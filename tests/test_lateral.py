@@ -255,3 +255,32 @@ def test_vertical_foil_mean_thrust_of_the_linear_reference_is_the_time_average_o
     assert np.mean(thrust) == pytest.approx(stats["foil_mean_thrust_N"], rel=0.01)
     assert np.std(roll) == pytest.approx(stats["foil_roll_moment_rms_N_m"], rel=0.01)
     assert stats["foil_mean_thrust_N"] > 0
+
+
+def test_lateral_radiation_fit_is_stable_accurate_and_keeps_the_roll_rao():
+    import json
+
+    from flapfoil.models.lateral_hydrodynamics import default_lateral_database_path
+    from flapfoil.models.radiation_fit import HullFit, fit_lateral
+
+    db = load_lateral_database(default_lateral_database_path("paper_ship"))
+    for U in (0.0, U_PAPER):
+        fit = fit_lateral(db, U, heading_deg=90.0)
+        r = fit.report
+        assert r["max_pole_real_part"] < 0
+        assert np.max(r["added_mass_relative_error"]) < 0.02 and np.max(r["damping_relative_error"]) < 0.02
+        # the speed terms sit in the yaw row and column only
+        assert all(r["entries"][k]["constrained_K0_zero"] for k in ("Sway-Sway", "Sway-Roll", "Roll-Sway", "Roll-Roll"))
+        assert all(r["entries"][k]["constrained_K0_zero"] == (U == 0.0) for k in ("Sway-Yaw", "Yaw-Yaw", "Roll-Yaw"))
+        back = HullFit.from_dict(json.loads(json.dumps(fit.to_dict())))
+        assert back.dofs == ("Sway", "Roll", "Yaw")
+        # the beam-sea roll RAO with the fitted A(w), B(w) is the database's
+        w = np.linspace(1.0, 1.5, 101)
+        a_fit, b_fit = back.added_mass_and_damping(w)
+        M, C = db.mass_matrix(), db.restoring_matrix()
+        bv = np.diag([0.0, 1e5, 0.0])
+        Z = -(w[:, None, None] ** 2) * (M + a_fit) + 1j * w[:, None, None] * (b_fit + bv) + C
+        roll_fit = np.linalg.solve(Z, db.excitation(U, 90.0, w)[..., None])[:, 1, 0]
+        roll_db = lateral_raos(db, U, 90.0, w, viscous_roll_damping=1e5)["roll"].values
+        assert np.max(np.abs(roll_fit - roll_db)) < 0.02 * np.max(np.abs(roll_db))
+    assert fit.to_dict()["dofs"] == ["Sway", "Roll", "Yaw"]  # heave-pitch fits keep their layout (no 'dofs')
