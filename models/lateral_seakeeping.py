@@ -116,6 +116,32 @@ def roll_period_formula(db: LateralDatabase, omega_e, speed=0.0):
     return 2 * math.pi * math.sqrt(i44 / c)
 
 
+def vertical_raos_at_heading(hp_db, db: LateralDatabase, speed, heading_deg, omega=None) -> xr.Dataset:
+    """Heave-pitch RAOs in waves from any heading: the heave-pitch database's radiation (its coefficients at a
+    stored speed are a table over the encounter frequency, which strip theory's speed terms depend on alone,
+    so they are interpolated to w - kU cos beta) with the lateral database's heave and pitch excitation at that
+    heading.  Per metre of wave amplitude at the origin, e^{+iwt}; the heave-pitch database's hull and mesh
+    must be the lateral one's."""
+    from .seakeeping import _interp as interpolate_rows
+
+    w = db.omega if omega is None else np.atleast_1d(np.asarray(omega, dtype=float))
+    we = encounter_frequency(w, speed, heading_deg)
+    table_we, A, B = hp_db.radiation(speed)
+    if np.any(we < table_we[0]) or np.any(we > table_we[-1]):
+        raise ValueError(f"encounter frequencies {we.min():.4g} to {we.max():.4g} rad/s: outside the heave-pitch "
+                         f"database's {table_we[0]:.4g} to {table_we[-1]:.4g} rad/s at {speed:.4g} m/s")
+    A_i, B_i = interpolate_rows(we, table_we, A), interpolate_rows(we, table_we, B)
+    F = db.excitation(speed, heading_deg, w, dofs=("Heave", "Pitch"))
+    e = we[:, None, None]
+    Z = -(e**2) * (hp_db.mass_matrix() + A_i) + 1j * e * B_i + hp_db.restoring_matrix()
+    xi = np.linalg.solve(Z, F[..., None])[..., 0]
+    return xr.Dataset({"heave": ("omega", xi[:, 0], {"units": "m/m"}), "pitch": ("omega", xi[:, 1], {"units": "rad/m"})},
+                      coords={"omega": ("omega", w, {"units": "rad/s"}),
+                              "encounter_omega": ("omega", we, {"units": "rad/s"})},
+                      attrs={"forward_speed_m_s": float(speed), "heading_deg": float(heading_deg),
+                             "time_convention": "e^{+i omega t}"})
+
+
 # --- roll decay ----------------------------------------------------------------------------------------
 
 def roll_decay(inertia, stiffness, b_linear, b_quadratic=0.0, heel=math.radians(10.0), duration=None, dt=None):

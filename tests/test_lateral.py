@@ -284,3 +284,23 @@ def test_lateral_radiation_fit_is_stable_accurate_and_keeps_the_roll_rao():
         roll_db = lateral_raos(db, U, 90.0, w, viscous_roll_damping=1e5)["roll"].values
         assert np.max(np.abs(roll_fit - roll_db)) < 0.02 * np.max(np.abs(roll_db))
     assert fit.to_dict()["dofs"] == ["Sway", "Roll", "Yaw"]  # heave-pitch fits keep their layout (no 'dofs')
+
+
+def test_heave_pitch_raos_at_any_heading_from_the_two_databases():
+    from flapfoil.models.hydrodynamic_database import default_database_path, load_database
+    from flapfoil.models.lateral_hydrodynamics import default_lateral_database_path
+    from flapfoil.models.lateral_seakeeping import vertical_raos_at_heading
+    from flapfoil.models.seakeeping import response_amplitude_operators
+
+    lat = load_lateral_database(default_lateral_database_path("paper_ship"))
+    hp = load_database(default_database_path("paper_ship"))
+    U = hp.speeds[np.argmin(np.abs(hp.speeds - U_PAPER))]
+    w = np.array([0.4, 0.6, 0.8, 1.0, 1.2])
+    # head seas: the heave-pitch model itself (two diffraction solves, radiation interpolated in w_e)
+    ours, ref = vertical_raos_at_heading(hp, lat, U, 180.0, w), response_amplitude_operators(hp, U, w)
+    np.testing.assert_allclose(ours.heave.values, ref.heave.values, rtol=0.01, atol=0.002)
+    np.testing.assert_allclose(ours.pitch.values, ref.pitch.values, rtol=0.01, atol=2e-4)
+    # long beam waves: the hull rises and falls with the water and does not pitch
+    beam = vertical_raos_at_heading(hp, lat, U, 90.0, [0.4])
+    assert complex(beam.heave.values[0]) == pytest.approx(1.0, abs=0.02)
+    assert abs(complex(beam.pitch.values[0])) < 0.01 * abs(complex(ref.pitch.values[0]))
