@@ -85,6 +85,9 @@ class OrientedFoil:
         #: d z_n / d q and d p / d q over (sway, heave, roll, pitch, yaw)
         self.normal_row = np.array([s, c, -dz * s + y * c, -dx * c, dx * s])
         self.pitch_row = np.array([0.0, 0.0, 0.0, c, -s])
+        # the per-step path in floats, non-zero terms only
+        self._normal_terms = tuple((i, float(r)) for i, r in enumerate(self.normal_row) if r != 0.0)
+        self._pitch_terms = tuple((i, float(r)) for i, r in enumerate(self.pitch_row) if r != 0.0)
 
     @property
     def speed(self):
@@ -93,21 +96,25 @@ class OrientedFoil:
     def linear_gain(self):
         return self.wing.linear_gain()
 
-    def _along(self, row, q):
-        return float(sum(r * v for r, v in zip(row, q) if r != 0.0))
+    @staticmethod
+    def _along(terms, q):
+        total = 0.0
+        for i, r in terms:
+            total += r * q[i]
+        return total
 
     def kinematics(self, motion: HullMotion, theta, theta_rate=0.0, theta_acceleration=0.0,
                    incident_velocity=(0.0, 0.0)):
         """The :class:`~.wing.WingKinematics` of the section: motion along n, "pitch", inflow along n.
 
         incident_velocity: (v_y, v_z) orbital velocity at the foil's centre [m/s]."""
-        J, P = self.normal_row, self.pitch_row
+        J, P, along = self._normal_terms, self._pitch_terms, self._along
         return WingKinematics(
-            heave=self._along(J, motion.displacement), pitch=self._along(P, motion.displacement),
-            heave_velocity=self._along(J, motion.velocity), pitch_velocity=self._along(P, motion.velocity),
+            heave=along(J, motion.displacement), pitch=along(P, motion.displacement),
+            heave_velocity=along(J, motion.velocity), pitch_velocity=along(P, motion.velocity),
             theta=theta, theta_rate=theta_rate,
             incident_vertical_velocity=self.sin_g * incident_velocity[0] + self.cos_g * incident_velocity[1],
-            heave_acceleration=self._along(J, motion.acceleration), pitch_acceleration=self._along(P, motion.acceleration),
+            heave_acceleration=along(J, motion.acceleration), pitch_acceleration=along(P, motion.acceleration),
             theta_acceleration=theta_acceleration)
 
     def forces(self, motion: HullMotion, theta, theta_rate=0.0, theta_acceleration=0.0, incident_velocity=(0.0, 0.0)):
