@@ -24,6 +24,7 @@ numpy only: embedded in the FMUs.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,7 +61,7 @@ def direction_cosines(heading_deg):
 
 def check_heading(name, value):
     """A wave heading [deg] as a float in [0, 360); one clear error otherwise."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
         raise ValueError(f"{name} = {value!r}: expected a wave heading in degrees (180 head seas, 90 beam seas from"
                          " starboard, 0 following seas)")
     return float(value) % 360.0
