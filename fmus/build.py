@@ -43,7 +43,8 @@ class UnitSpec:
 UNITS = {
     "hull": UnitSpec("hull", "hull_slave.py", "Hull", ("constants.py", "waves.py", "hull_time_domain.py"), False),
     "wing": UnitSpec("wing", "wing_slave.py", "Wing", ("constants.py", "waves.py", "lift_curves.py", "wing.py"), True),
-    "controller": UnitSpec("controller", "controller_slave.py", "PitchController", ("controllers.py",), True),
+    "controller": UnitSpec("controller", "controller_slave.py", "PitchController",
+                           ("constants.py", "waves.py", "controllers.py"), True),
     "prescribed_motion": UnitSpec("prescribed_motion", "prescribed_motion_slave.py", "PrescribedMotion",
                                   ("constants.py", "lift_curves.py", "wing.py", "tank.py"), False),
 }

@@ -3,15 +3,24 @@
 Thin: FMI variables <-> models.controllers.  Reacts within the step: do_step(t, dt)
 returns theta for t + dt from the hull motion the master set for t + dt.  Any FMU
 with a ``theta`` output and a subset of these inputs can take its place.
+
+``measures = 1`` (inflow): the law needs the incident vertical velocity at the
+wing.  The unit builds the sea itself from the sea parameters, as every unit
+that sees the waves does (one sea, models.waves), and probes it at the wing's
+mean position: no extra connection, no step of lag.  It stands for a sensor
+that measures the flow at the wing (on a ship: a flow-angle or velocity probe
+ahead of the wing); with an ideal one, as here.
 """
 
 import math
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
-from _flapfoil_embedded import controllers, fmu_support
+from _flapfoil_embedded import controllers, fmu_support, waves
 
 LAWS = {0: "paper", 1: "state_feedback"}
+ANGLE_REFERENCES = {0: "hull", 1: "absolute"}
+MEASURES = {0: "hull_motion", 1: "inflow"}
 
 
 class PitchController(fmu_support.SlaveSupport, Fmi2Slave):
@@ -33,6 +42,14 @@ class PitchController(fmu_support.SlaveSupport, Fmi2Slave):
         d("theta_max", "parameter", "limit on |theta|", "rad", math.radians(20.0))
         d("theta_rate_max", "parameter", "limit on |dtheta/dt|", "rad/s", math.radians(60.0))
         d("wing_arm", "parameter", "x_w - x_r: the wing's distance forward of the rotation centre", "m", 15.264214)
+        d("angle_reference", "parameter", "0 hull (theta relative to the hull), 1 absolute (the law's angle is to "
+          "the horizon: theta = theta_law + pitch)", start=0, kind="integer")
+        d("measures", "parameter", "0 hull_motion (dz_w/dt from the hull's rates), 1 inflow (the relative vertical "
+          "velocity at the wing, waves included; paper law only)", start=0, kind="integer")
+        d("wing_x_position", "parameter", "the wing's x from midship, for the inflow sensor (measures = 1)", "m",
+          15.0)
+        d("wing_depth", "parameter", "the wing's mean depth, for the inflow sensor (measures = 1)", "m", 7.0)
+        self.declare_sea()
         d("heave", "input", "hull heave, +z up", "m", 0.0)
         d("pitch", "input", "hull pitch, bow down +", "rad", 0.0)
         d("heave_velocity", "input", "hull heave rate", "m/s", 0.0)
@@ -46,28 +63,44 @@ class PitchController(fmu_support.SlaveSupport, Fmi2Slave):
             law = LAWS.get(int(self.law))
             if law is None:
                 raise ValueError(f"law = {self.law}: expected 0 (paper) or 1 (state_feedback)")
-            limits = dict(wing_arm=self.wing_arm, theta_max=self.theta_max, theta_rate_max=self.theta_rate_max)
+            reference, measures = ANGLE_REFERENCES.get(int(self.angle_reference)), MEASURES.get(int(self.measures))
+            if reference is None:
+                raise ValueError(f"angle_reference = {self.angle_reference}: expected 0 (hull) or 1 (absolute)")
+            if measures is None or (measures == "inflow" and law != "paper"):
+                raise ValueError(f"measures = {self.measures}: expected 0 (hull_motion), or 1 (inflow) with law 0")
+            limits = dict(wing_arm=self.wing_arm, theta_max=self.theta_max, theta_rate_max=self.theta_rate_max,
+                          angle_reference=reference)
+            self._probe = None
+            if measures == "inflow":
+                self._probe = self.sea_components(waves).probe(self.wing_x_position, -self.wing_depth, self.speed)
             if law == "paper":
-                self._law = controllers.PaperPitchLaw(self.feathering, **limits)
+                self._law = controllers.PaperPitchLaw(self.feathering, measures, **limits)
             else:
                 self._law = controllers.StateFeedbackPitch(
                     (self.k_heave, self.k_pitch, self.k_heave_rate, self.k_pitch_rate), **limits)
             self.theta = self._law.step(self.heave, self.pitch, self.heave_velocity, self.pitch_velocity,
-                                        self.speed, 0.0)
+                                        self.speed, 0.0, self._inflow(0.0, 0.0))
         except Exception as err:
             self.fail("exit_initialization_mode", 0.0, err)
+
+    def _inflow(self, t, dt):
+        return 0.0 if self._probe is None else self._probe.vertical_velocity(t, dt)
 
     def do_step(self, current_time, step_size):
         try:
             self.theta = self._law.step(self.heave, self.pitch, self.heave_velocity, self.pitch_velocity,
-                                        self.speed, step_size)
+                                        self.speed, step_size, self._inflow(current_time + step_size, step_size))
         except Exception as err:
             self.fail("do_step", current_time, err)
         return True
 
     def internal_state(self):
-        return {} if self._law is None else {"theta": self._law.theta}
+        if self._law is None:
+            return {}
+        return {"theta": self._law.theta, **({"waves": self._probe.snapshot()} if self._probe is not None else {})}
 
     def restore_internal_state(self, internal):
         if internal and self._law is not None:
             self._law.theta = float(internal["theta"])
+            if self._probe is not None:
+                self._probe.restore(internal.get("waves"))

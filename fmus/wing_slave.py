@@ -10,6 +10,11 @@ from pythonfmu import DefaultExperiment, Fmi2Slave
 from _flapfoil_embedded import fmu_support, waves, wing
 
 LIFT_MODELS = {0: "linear", 1: "naca0012_static"}
+# the paper's assumptions as integer codes (0: the default, physical reading); models.wing explains each
+INFLOW = {0: "relative", 1: "hull_motion"}
+LIFT_NORMAL_TO = {0: "inflow", 1: "chord"}
+DYNAMIC_PRESSURE = {0: "inflow", 1: "forward_speed"}
+DRAG = {0: "none", 1: "parametric"}
 
 OUTPUTS = (("heave_force", "vertical force of the wing on the hull, +z up", "N"),
            ("pitch_moment", "pitch moment of the wing about the hull's rotation centre, bow down +", "N.m"),
@@ -24,6 +29,7 @@ OUTPUTS = (("heave_force", "vertical force of the wing on the hull, +z up", "N")
            ("wing_vertical_velocity", "dz_w/dt at the wing", "m/s"),
            ("wing_vertical_displacement", "z_w - mean depth: xi3 - (x_w - x_r) xi5", "m"),
            ("incident_vertical_velocity", "incident orbital velocity at the wing", "m/s"),
+           ("incident_wave_elevation", "incident wave elevation above the wing's mean position x_w", "m"),
            ("theta_rate", "self-pitch rate (backward difference of the theta input)", "rad/s"),
            ("stalled", "1 when the effective angle exceeds the stall angle", "1"))
 
@@ -52,6 +58,18 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
         d("chi", "parameter", "lift correction factor", "1", 1.0)
         d("include_thrust_moment", "parameter", "1: pitch moment includes (z_w - z_r) x thrust", start=1,
           kind="integer")
+        d("inflow", "parameter", "0 relative (hull motion and incident orbital velocity), 1 hull_motion (the "
+          "paper's eq. 3: orbital velocity left out of phi)", start=0, kind="integer")
+        d("lift_normal_to", "parameter", "0 inflow (lift normal to the relative inflow), 1 chord (normal to the "
+          "chord: T = L sin(pitch - theta))", start=0, kind="integer")
+        d("dynamic_pressure", "parameter", "0 inflow (1/2 rho |V|^2 S), 1 forward_speed (1/2 rho U^2 S)", start=0,
+          kind="integer")
+        d("drag_model", "parameter", "drag of the linear lift model: 0 none, 1 parametric C_D0 + C_L^2/(pi AR e)",
+          start=0, kind="integer")
+        d("profile_drag", "parameter", "C_D0 of the parametric polar (Ladson 1988 NACA 0012 at zero lift)", "1",
+          wing.PROFILE_DRAG_NACA0012)
+        d("span_efficiency", "parameter", "e of the parametric polar; 0: the planform's (Glauert lifting line)", "1",
+          0.0)
         d("water_density", "parameter", "sea water density", "kg/m3", 1025.0)
         d("speed", "parameter", "ship forward speed U", "m/s", 5.453111)
         self.declare_sea()
@@ -74,12 +92,21 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
             model = LIFT_MODELS.get(int(self.lift_model))
             if model is None:
                 raise ValueError(f"lift_model = {self.lift_model}: expected 0 (linear) or 1 (naca0012_static)")
+            options = {}
+            for name, key, codes in (("inflow", "inflow", INFLOW), ("lift_normal_to", "lift_normal_to", LIFT_NORMAL_TO),
+                                     ("dynamic_pressure", "dynamic_pressure", DYNAMIC_PRESSURE),
+                                     ("drag_model", "drag", DRAG)):
+                options[key] = codes.get(int(getattr(self, name)))
+                if options[key] is None:
+                    raise ValueError(f"{name} = {getattr(self, name)}: expected one of "
+                                     + ", ".join(f"{c} ({n})" for c, n in codes.items()))
             geometry = wing.WingGeometry(self.span, self.root_chord, self.tip_chord, self.sweep_le_deg,
                                          self.pivot_fraction)
             self._wing = wing.FlappingWing(geometry, self.x_position, self.depth, self.speed,
                                            (self.rotation_centre_x, self.rotation_centre_z), model, self.chi,
                                            bool(self.unsteady), bool(self.include_thrust_moment),
-                                           self.water_density)
+                                           self.water_density, profile_drag=self.profile_drag,
+                                           span_efficiency=(self.span_efficiency or None), **options)
             self._probe = self.sea_components(waves).probe(self._wing.x_position, -self._wing.depth, self._wing.speed)
             self._theta_prev = float(self.theta)
             self._theta_rate_prev = 0.0
@@ -98,6 +125,7 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
             self._wing.advance_unsteady(k, dt)
         self.__dict__.update(self._wing.forces(k))  # its keys are output names, its values floats
         self.incident_vertical_velocity = v_inc
+        self.incident_wave_elevation = self._probe.elevation(t, dt)
         self.theta_rate = theta_rate
         self._theta_prev = float(self.theta)
         self._theta_rate_prev = theta_rate

@@ -7,10 +7,19 @@ wing's self-pitch theta [rad] (nose up +), limited in angle and rate.
 
 * :class:`PaperPitchLaw` -- Belibassakis (2015): theta = w atan(dz_w/dt / U).
   w -> 1 feathers the wing into the heave-induced inflow, w -> 0 holds it rigid.
+  ``measures='inflow'``: a sensor at the wing gives the relative vertical
+  velocity of the water v_inc - dz_w/dt (waves included), and the law feathers
+  into all of it, theta = -w atan((v_inc - dz_w/dt) / U).
 * :class:`StateFeedbackPitch` -- theta = -K [xi3, xi5, dxi3/dt, dxi5/dt]: the
   wing used as an active motion-damping fin; the gains K come from an LQR
   design on the linearised hull-wing model (:func:`design_lqr_gains`, with
   python-control) that trades motion against pitch effort.
+
+Angle reference (every law): ``hull`` (default) commands theta relative to the
+hull; ``absolute`` takes the law's angle as the wing's angle to the horizon and
+adds the hull's pitch, theta = theta_law + xi5, so that ship pitch leaves the
+angle of attack (the paper's eq. 1-3 reading).  The limits act on the output,
+the angle the actuator turns the wing relative to the hull.
 
 numpy only at run time (the LQR design is offline): embedded in the controller FMU.
 """
@@ -22,12 +31,17 @@ import math
 import numpy as np
 
 CONTROL_LAWS = ("paper", "state_feedback")
+ANGLE_REFERENCES = ("hull", "absolute")
+MEASURES = ("hull_motion", "inflow")
 
 
 class PitchController:
     """Angle and rate limits shared by every law; subclasses give ``command``."""
 
-    def __init__(self, wing_arm=15.264, theta_max=math.radians(20.0), theta_rate_max=math.radians(60.0)):
+    def __init__(self, wing_arm=15.264, theta_max=math.radians(20.0), theta_rate_max=math.radians(60.0),
+                 angle_reference="hull"):
+        if angle_reference not in ANGLE_REFERENCES:
+            raise ValueError(f"angle_reference = {angle_reference!r}: expected one of {', '.join(ANGLE_REFERENCES)}")
         if not (theta_max > 0):
             raise ValueError(f"theta_max = {theta_max!r}: expected > 0 rad")
         if not (theta_rate_max > 0):
@@ -35,12 +49,14 @@ class PitchController:
         self.wing_arm = float(wing_arm)
         self.theta_max = float(theta_max)
         self.theta_rate_max = float(theta_rate_max)
+        self.angle_reference = angle_reference
+        self._absolute = angle_reference == "absolute"
         self.theta = 0.0
 
     def wing_vertical_velocity(self, heave_velocity, pitch_velocity):
         return heave_velocity - self.wing_arm * pitch_velocity
 
-    def command(self, heave, pitch, heave_velocity, pitch_velocity, speed):
+    def command(self, heave, pitch, heave_velocity, pitch_velocity, speed, incident_vertical_velocity=0.0):
         raise NotImplementedError
 
     def limited(self, theta_cmd, dt):
@@ -50,23 +66,35 @@ class PitchController:
             theta_cmd = min(self.theta + step, max(self.theta - step, theta_cmd))
         return theta_cmd
 
-    def step(self, heave, pitch, heave_velocity, pitch_velocity, speed, dt):
-        """Commanded, limited theta after a step of dt [s] (dt = 0: initial value, rate limit off)."""
-        self.theta = self.limited(self.command(heave, pitch, heave_velocity, pitch_velocity, speed), dt)
+    def step(self, heave, pitch, heave_velocity, pitch_velocity, speed, dt, incident_vertical_velocity=0.0):
+        """Commanded, limited theta after a step of dt [s] (dt = 0: initial value, rate limit off).
+
+        incident_vertical_velocity: v_inc at the wing, for a law that measures the inflow."""
+        theta = self.command(heave, pitch, heave_velocity, pitch_velocity, speed, incident_vertical_velocity)
+        if self._absolute:  # the law's angle is to the horizon; the hull is pitched bow down by xi5
+            theta = theta + pitch
+        self.theta = self.limited(theta, dt)
         return self.theta
 
 
 class PaperPitchLaw(PitchController):
-    def __init__(self, feathering=0.5, **limits):
+    def __init__(self, feathering=0.5, measures="hull_motion", **limits):
         super().__init__(**limits)
         if not (0.0 <= feathering <= 1.0):
             raise ValueError(f"w = {feathering!r}: expected a feathering parameter in [0, 1]")
+        if measures not in MEASURES:
+            raise ValueError(f"measures = {measures!r}: expected one of {', '.join(MEASURES)}")
         self.feathering = float(feathering)
+        self.measures = measures
+        self._inflow = measures == "inflow"
 
-    def command(self, heave, pitch, heave_velocity, pitch_velocity, speed):
+    def command(self, heave, pitch, heave_velocity, pitch_velocity, speed, incident_vertical_velocity=0.0):
         if speed <= 0:
             raise ValueError(f"speed = {speed!r}: the paper's law needs a forward speed > 0")
-        return self.feathering * math.atan(self.wing_vertical_velocity(heave_velocity, pitch_velocity) / speed)
+        zdot = self.wing_vertical_velocity(heave_velocity, pitch_velocity)
+        if self._inflow:  # feather into the whole relative inflow the sensor sees, waves included
+            return self.feathering * math.atan((zdot - incident_vertical_velocity) / speed)
+        return self.feathering * math.atan(zdot / speed)
 
 
 class StateFeedbackPitch(PitchController):
@@ -77,7 +105,7 @@ class StateFeedbackPitch(PitchController):
             raise ValueError(f"gains = {gains!r}: expected four finite gains on heave, pitch and their rates")
         self.gains = gains  # K on (heave [rad/m], pitch [-], heave rate [rad s/m], pitch rate [s])
 
-    def command(self, heave, pitch, heave_velocity, pitch_velocity, speed):
+    def command(self, heave, pitch, heave_velocity, pitch_velocity, speed, incident_vertical_velocity=0.0):
         k3, k5, k3dot, k5dot = self.gains
         return -(k3 * heave + k5 * pitch + k3dot * heave_velocity + k5dot * pitch_velocity)
 

@@ -10,6 +10,12 @@ linear range, moves the stall of the finite wing to a larger geometric
 angle instead of lowering C_L,max.  A correction factor chi (default 1)
 multiplies C_L.  The static curve adds the induced drag C_L^2/(pi AR).
 
+Drag of the linear model (``drag``): 'none' (the paper's) or 'parametric', the
+polar C_D = C_D0 + C_L^2/(pi AR e) with the profile drag C_D0 (default
+:data:`PROFILE_DRAG_NACA0012`, measured) and the span efficiency e of the
+planform (:func:`flapfoil.models.wing.glauert_span_efficiency`).  The NACA
+0012 curve carries its own section drag instead.
+
 numpy only: embedded in the Wing FMU (the airfoil tables travel with it).
 """
 
@@ -26,6 +32,12 @@ LADSON = "naca0012_ladson1988_Re6e6_80grit.csv"
 SHELDAHL = "naca0012_sheldahl_klimas_Re360k.csv"
 
 LIFT_MODELS = ("linear", "naca0012_static")
+DRAG_MODELS = ("none", "parametric")
+
+#: C_D0 of the parametric polar: NACA 0012 at zero lift, Re 6e6, transition fixed by 80-grit roughness
+#: (Ladson 1988, NASA TM-4074; the row alpha = -0.05 deg of models/data/airfoils/LADSON).  Tripped,
+#: fully turbulent flow suits a full-scale appendage in a seaway (the wing runs at Re ~ 3.4e6).
+PROFILE_DRAG_NACA0012 = 0.00809
 
 
 def _read_table(path):
@@ -63,9 +75,19 @@ class LiftCurve:
     finite wing's C_L maximum.
     """
 
-    def __init__(self, model="linear", aspect_ratio=8.0, chi=1.0, airfoil_dir=AIRFOIL_DIR):
+    def __init__(self, model="linear", aspect_ratio=8.0, chi=1.0, airfoil_dir=AIRFOIL_DIR, drag="none",
+                 profile_drag=PROFILE_DRAG_NACA0012, span_efficiency=1.0):
         if model not in LIFT_MODELS:
             raise ValueError(f"lift_model = {model!r}: expected one of {', '.join(LIFT_MODELS)}")
+        if drag not in DRAG_MODELS:
+            raise ValueError(f"drag = {drag!r}: expected one of {', '.join(DRAG_MODELS)}")
+        if drag == "parametric" and model != "linear":
+            raise ValueError(f"drag = 'parametric' with lift_model = {model!r}: the parametric polar is for the "
+                             "linear model (the NACA 0012 curve has its own section drag); expected drag = 'none'")
+        if not (0 <= profile_drag < 1):
+            raise ValueError(f"profile_drag = {profile_drag!r}: expected a C_D0 in [0, 1)")
+        if not (0 < span_efficiency <= 1):
+            raise ValueError(f"span_efficiency = {span_efficiency!r}: expected an e in (0, 1]")
         if not (aspect_ratio > 0 and math.isfinite(aspect_ratio)):
             raise ValueError(f"aspect_ratio = {aspect_ratio!r}: expected > 0")
         if not (0 < chi <= 2):
@@ -74,6 +96,11 @@ class LiftCurve:
         self.aspect_ratio = float(aspect_ratio)
         self.chi = float(chi)
         self.span_factor = self.aspect_ratio / (self.aspect_ratio + 2.0)
+        self.drag = drag
+        self._parametric = drag == "parametric"
+        self.profile_drag = float(profile_drag)
+        self.span_efficiency = float(span_efficiency)
+        self._induced = 1.0 / (math.pi * self.aspect_ratio * self.span_efficiency)  # C_Di / C_L^2
         if model == "naca0012_static":
             a, cl, cd = naca0012_static_table(airfoil_dir)
             self._alpha = np.radians(a)
@@ -117,13 +144,14 @@ class LiftCurve:
         """(C_L, C_D) at angle(s) of attack alpha [rad]."""
         if isinstance(alpha, float):  # the per-step path: plain floats
             if self.model == "linear":
-                return self.chi * 2 * math.pi * self.span_factor * alpha, 0.0
+                cl = self.chi * 2 * math.pi * self.span_factor * alpha
+                return cl, (self.profile_drag + self._induced * cl * cl if self._parametric else 0.0)
             cl, cd = self._section_scalar(alpha * self.span_factor)
             cl = self.chi * cl
             return cl, cd + cl * cl / (math.pi * self.aspect_ratio)
         if self.model == "linear":
             cl = self.chi * 2 * math.pi * self.span_factor * np.asarray(alpha, dtype=float)
-            return cl, np.zeros_like(cl)
+            return cl, (self.profile_drag + self._induced * cl**2 if self._parametric else np.zeros_like(cl))
         cl, cd = self._section(np.asarray(alpha, dtype=float) * self.span_factor)
         cl = self.chi * cl
         return cl, cd + cl**2 / (math.pi * self.aspect_ratio)

@@ -303,16 +303,19 @@ class WaveProbe:
         self._eta = c
         self._w = c * (1j * components.omega * np.exp(components.wavenumber * z))
         self._w_sums = WaveSumsOnSteps(self.omega_e, self._w, components.ramp)
-        self._block = None  # the last block of sums and its values as floats
-        self._block_values = None
+        self._w_series = _SeriesOnSteps(self._w_sums)
+        # the elevation's sums, made on first use (a product of their own: the velocity's values do not
+        # depend on whether the elevation is asked for)
+        self._eta_series = None
 
     def snapshot(self):
         """What the next values depend on beyond the time (JSON-ready)."""
         return self._w_sums.snapshot()
 
     def restore(self, snap):
-        self._w_sums.restore(snap)
-        self._block = None
+        for series in (self._w_series, self._eta_series):
+            if series is not None:
+                series.restore(snap)
 
     def values(self, t):
         """(elevation above the point [m], vertical velocity at the point [m/s]) at time t [s], ramped."""
@@ -326,13 +329,35 @@ class WaveProbe:
         ``step``: the macro step h when t is on the grid k h (values a block of steps at a time,
         see :class:`WaveSumsOnSteps`); 0 evaluates directly.
         """
-        found = self._w_sums.on_grid(t, step)
+        return self._w_series.value(t, step)
+
+    def elevation(self, t, step=0.0):
+        """Incident wave elevation above the point [m] at time t [s], ramped (as :meth:`vertical_velocity`)."""
+        if self._eta_series is None:
+            self._eta_series = _SeriesOnSteps(WaveSumsOnSteps(self.omega_e, self._eta, self.components.ramp))
+        return self._eta_series.value(t, step)
+
+
+class _SeriesOnSteps:
+    """The first sum of a :class:`WaveSumsOnSteps` as floats, one block's values kept as a list."""
+
+    def __init__(self, sums):
+        self.sums = sums
+        self._block = None
+        self._values = None
+
+    def restore(self, snap):
+        self.sums.restore(snap)
+        self._block = None
+
+    def value(self, t, step):
+        found = self.sums.on_grid(t, step)
         if found is None:
-            return float(self._w_sums.at(t)[0])
+            return float(self.sums.at(t)[0])
         block, m = found
         if block is not self._block:
-            self._block, self._block_values = block, block[:, 0].tolist()
-        return self._block_values[m]
+            self._block, self._values = block, block[:, 0].tolist()
+        return self._values[m]
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,17 @@ drag along it, (-cos phi, sin phi):
 The first term of M5 (thrust acting below the rotation centre) trims the
 ship bow-up; the paper keeps only the second (``include_thrust_moment``).
 
+The paper's assumptions, as options (the defaults are the physical reading):
+
+* ``inflow``: 'relative' (v_inc in phi) or 'hull_motion' (the paper's eq. 3:
+  phi = atan(-dz_w/dt / U), the incident orbital velocity left out).
+* ``lift_normal_to``: 'inflow' (lift normal to V, tilted forward by phi) or
+  'chord' (normal to the chord, tilted forward by the chord's nose-down angle
+  psi = xi5 - theta: T = L sin psi - D cos phi, the other reading of the
+  paper's eq. 20).  Drag stays along the inflow.
+* ``dynamic_pressure``: 'inflow' (1/2 rho |V|^2 S) or 'forward_speed' (1/2 rho U^2 S).
+* ``drag`` of the linear model: 'none' or 'parametric' (:mod:`lift_curves`).
+
 Unsteady option: Wagner's indicial lift as four first-order states
 (coefficients fitted to Theodorsen's function, :data:`WAGNER_A`, :data:`WAGNER_B`)
 driven by the three-quarter-chord angle, plus Theodorsen's non-circulatory
@@ -33,7 +44,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .constants import RHO_SEA_WATER
-from .lift_curves import LiftCurve
+from .lift_curves import PROFILE_DRAG_NACA0012, LiftCurve
+
+INFLOW = ("relative", "hull_motion")
+LIFT_NORMAL_TO = ("inflow", "chord")
+DYNAMIC_PRESSURE = ("inflow", "forward_speed")
 
 #: Wagner function phi(s) = 1 - sum A_i exp(-b_i s), s = U t / (c/2): four terms fitted to Theodorsen's
 #: C(k) = H1(k) / (H1(k) + i H0(k)) over 0.005 <= k <= 3 (max |error| 0.23 %; see fit_wagner_coefficients).
@@ -82,6 +97,12 @@ class WingGeometry:
         return 2.0 / 3.0 * self.root_chord * (1 + lam + lam**2) / (1 + lam)
 
     @property
+    def span_efficiency(self):
+        """Span efficiency e of the planform's induced drag (Glauert's lifting line, 2 pi sections)."""
+        cr, ct = self.root_chord, self.tip_chord
+        return glauert_span_efficiency(self.span, lambda eta: cr - (cr - ct) * eta)
+
+    @property
     def chord_squared_integral(self):
         """int c(y)^2 dy over the span [m^3] (non-circulatory added mass pi rho/4 of it)."""
         cr, ct = self.root_chord, self.tip_chord
@@ -113,7 +134,12 @@ class FlappingWing:
 
     def __init__(self, geometry=WingGeometry(), x_position=15.0, depth=7.0, speed=5.453111,
                  rotation_centre=(0.0, 0.0), lift_model="linear", chi=1.0, unsteady=False,
-                 include_thrust_moment=True, rho=RHO_SEA_WATER):
+                 include_thrust_moment=True, rho=RHO_SEA_WATER, *, inflow="relative", lift_normal_to="inflow",
+                 dynamic_pressure="inflow", drag="none", profile_drag=PROFILE_DRAG_NACA0012, span_efficiency=None):
+        for key, value, allowed in (("inflow", inflow, INFLOW), ("lift_normal_to", lift_normal_to, LIFT_NORMAL_TO),
+                                    ("dynamic_pressure", dynamic_pressure, DYNAMIC_PRESSURE)):
+            if value not in allowed:
+                raise ValueError(f"{key} = {value!r}: expected one of {', '.join(allowed)}")
         if not (speed > 0 and math.isfinite(speed)):
             raise ValueError(f"speed = {speed!r}: the wing needs a forward speed > 0 m/s")
         if not (depth > 0):
@@ -123,7 +149,13 @@ class FlappingWing:
         self.depth = float(depth)
         self.speed = float(speed)
         self.x_r, self.z_r = (float(v) for v in rotation_centre)
-        self.lift_curve = LiftCurve(lift_model, geometry.aspect_ratio, chi)
+        self.lift_curve = LiftCurve(lift_model, geometry.aspect_ratio, chi, drag=drag, profile_drag=profile_drag,
+                                    span_efficiency=(geometry.span_efficiency if span_efficiency is None
+                                                     else span_efficiency))
+        self.inflow, self.lift_normal_to, self.dynamic_pressure = inflow, lift_normal_to, dynamic_pressure
+        self._relative_inflow = inflow == "relative"
+        self._lift_normal_to_chord = lift_normal_to == "chord"
+        self._inflow_pressure = dynamic_pressure == "inflow"
         self.unsteady = bool(unsteady)
         self.include_thrust_moment = bool(include_thrust_moment)
         self.rho = float(rho)
@@ -156,8 +188,13 @@ class FlappingWing:
     def vertical_acceleration(self, k: WingKinematics):
         return k.heave_acceleration - self.arm * k.pitch_acceleration
 
+    def relative_vertical_velocity(self, k: WingKinematics):
+        """v_inc - dz_w/dt, with v_inc left out under the paper's ``inflow='hull_motion'``."""
+        v_inc = k.incident_vertical_velocity if self._relative_inflow else 0.0
+        return v_inc - self.vertical_velocity(k)
+
     def inflow_angle(self, k: WingKinematics):
-        return math.atan2(k.incident_vertical_velocity - self.vertical_velocity(k), self.speed)
+        return math.atan2(self.relative_vertical_velocity(k), self.speed)
 
     def quasi_steady_angle_of_attack(self, k: WingKinematics):
         return k.theta - k.pitch + self.inflow_angle(k)
@@ -193,12 +230,12 @@ class FlappingWing:
         U = self.speed
         arm = self.arm
         zdot = k.heave_velocity - arm * k.pitch_velocity
-        vrel = k.incident_vertical_velocity - zdot
+        vrel = (k.incident_vertical_velocity if self._relative_inflow else 0.0) - zdot
         phi = math.atan2(vrel, U)
         alpha = k.theta - k.pitch + phi
         alpha_lift = self.effective_angle(k, alpha) if self.unsteady else alpha
         geometry, curve = self.geometry, self.lift_curve
-        q = 0.5 * self.rho * (U * U + vrel * vrel) * self._area
+        q = 0.5 * self.rho * ((U * U + vrel * vrel) if self._inflow_pressure else U * U) * self._area
         cl, cd = curve.coefficients(alpha_lift)
         lift, drag = q * float(cl), q * float(cd)  # cl, cd are floats on the per-step path
         noncirculatory_moment = 0.0
@@ -213,12 +250,17 @@ class FlappingWing:
             noncirculatory_moment = self._added_mass * (-b * a * zdd - U * b * (0.5 - a) * ad
                                                          - b * b * (0.125 + a * a) * add)
         s, c = math.sin(phi), math.cos(phi)
-        thrust = lift * s - drag * c
-        fz = lift * c + drag * s
+        if self._lift_normal_to_chord:  # lift tilted forward by the chord's nose-down angle xi5 - theta
+            psi = k.pitch - k.theta
+            thrust = lift * math.sin(psi) - drag * c
+            fz = lift * math.cos(psi) + drag * s
+        else:
+            thrust = lift * s - drag * c
+            fz = lift * c + drag * s
         displacement = k.heave - arm * k.pitch
         m5 = -arm * fz + ((self.z_mean + displacement - self.z_r) * thrust if self.include_thrust_moment else 0.0)
         # hydrodynamic moment about the pivot, nose up +: normal force at the centre of pressure
-        normal = lift * math.cos(alpha) + drag * math.sin(alpha)
+        normal = (lift if self._lift_normal_to_chord else lift * math.cos(alpha)) + drag * math.sin(alpha)
         x_cp = 0.25 if abs(alpha) <= curve.stall_angle else 0.25 + 0.25 * min(1.0, abs(math.sin(alpha)))
         pivot_torque = normal * (geometry.pivot_fraction - x_cp) * self._mean_chord + noncirculatory_moment
         # the actuator holds the wing against the hydrodynamic moment (wing inertia neglected)
@@ -235,6 +277,24 @@ class FlappingWing:
     def linear_gain(self):
         """G = 1/2 rho U^2 S_w dC_L/dalpha [N/rad]."""
         return 0.5 * self.rho * self.speed**2 * self.geometry.area * self.lift_curve.slope
+
+
+def glauert_span_efficiency(span, chord, n_modes=40):
+    """Span efficiency e = 1 / (1 + delta) of a symmetric planform by Glauert's lifting-line solution.
+
+    chord: c(eta) [m] with eta = 2|y|/b in [0, 1].  Sections of slope 2 pi, no twist: the circulation
+    Gamma = 2 b U sum A_n sin(n t) (odd n, y = b/2 cos t) solves
+    sum A_n sin(n t) (mu n + sin t) = mu alpha sin t, mu = 2 pi c / (4 b), at n_modes points in (0, pi/2];
+    delta = sum_{n > 1} n (A_n / A_1)^2 (Glauert 1926; Anderson, Fundamentals of Aerodynamics, sec. 5.3.2).
+    An elliptic planform gives e = 1.
+    """
+    t = np.arange(1, n_modes + 1) * (0.5 * math.pi / n_modes)
+    n = 2 * np.arange(n_modes) + 1
+    mu = 2 * math.pi * np.array([chord(float(e)) for e in np.cos(t)]) / (4.0 * span)
+    matrix = np.sin(np.outer(t, n)) * (mu[:, None] * n[None, :] + np.sin(t)[:, None])
+    a = np.linalg.solve(matrix, mu * np.sin(t))
+    delta = float(np.sum(n[1:] * (a[1:] / a[0]) ** 2))
+    return 1.0 / (1.0 + delta)
 
 
 def fit_wagner_coefficients(n_terms=4, k_min=0.005, k_max=3.0):

@@ -33,21 +33,30 @@ def run_in_process(scenario, db, duration=None):
     waves = sea_components(scenario, sim.length)
     hull = TimeDomainHull(CumminsModel(fit), waves)
     cp = sim.controller_parameters()
-    limits = dict(wing_arm=cp["wing_arm"], theta_max=cp["theta_max"], theta_rate_max=cp["theta_rate_max"])
-    law = (PaperPitchLaw(cp["feathering"], **limits) if cp["law"] == 0 else
+    c = scenario.controller
+    limits = dict(wing_arm=cp["wing_arm"], theta_max=cp["theta_max"], theta_rate_max=cp["theta_rate_max"],
+                  angle_reference=c.angle_reference)
+    law = (PaperPitchLaw(cp["feathering"], c.measures, **limits) if cp["law"] == 0 else
            StateFeedbackPitch((cp["k_heave"], cp["k_pitch"], cp["k_heave_rate"], cp["k_pitch_rate"]), **limits))
     wing = sim.model_wing()
     probe = waves.probe(wing.x_position, -wing.depth, wing.speed)
+    sensor = waves.probe(wing.x_position, -wing.depth, wing.speed) if c.measures == "inflow" else None
     hull.set_initial()  # as the Hull FMU does when it leaves initialisation
     out = np.zeros((n + 1, 3))
-    force = np.zeros(2)
-    theta_prev, rate_prev = 0.0, 0.0
+    # the controller and the wing leave initialisation as their FMUs do: evaluated at t = 0, rates zero
+    x = hull.motions()
+    theta = law.step(x[0], x[1], x[2], x[3], sim.speed, 0.0, 0.0 if sensor is None else sensor.vertical_velocity(0.0))
+    f = wing.forces(WingKinematics(x[0], x[1], x[2], x[3], theta, 0.0, probe.vertical_velocity(0.0), x[4], x[5], 0.0))
+    force = (f["heave_force"], f["pitch_moment"])
+    out[0] = (x[0], x[1], f["thrust"])
+    theta_prev, rate_prev = theta, 0.0
     t0 = time.perf_counter()
     for k in range(n):
         t = k * h
         hull.step(t, h, force)
         x = hull.motions()
-        theta = law.step(x[0], x[1], x[2], x[3], sim.speed, h)
+        theta = law.step(x[0], x[1], x[2], x[3], sim.speed, h,
+                         0.0 if sensor is None else sensor.vertical_velocity(t + h, h))
         v_inc = probe.vertical_velocity(t + h, h)
         rate = (theta - theta_prev) / h
         kin = WingKinematics(x[0], x[1], x[2], x[3], theta, rate, v_inc, x[4], x[5], (rate - rate_prev) / h)

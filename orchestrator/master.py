@@ -41,7 +41,20 @@ CONTROLLER_ROLES = ("heave", "pitch", "heave_velocity", "pitch_velocity", "speed
 WING_IN = ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration", "pitch_acceleration", "theta")
 WING_OUT = ("heave_force", "pitch_moment", "thrust", "lift", "drag", "angle_of_attack", "inflow_angle",
             "pivot_torque", "actuator_power", "wing_vertical_velocity", "wing_vertical_displacement",
-            "incident_vertical_velocity", "stalled")
+            "incident_vertical_velocity", "incident_wave_elevation", "stalled")
+#: the paper's assumptions: scenario key -> (FMU parameter, scenario value -> its integer code);
+#: fmus/wing_slave.py and fmus/controller_slave.py document the same codes
+WING_OPTION_CODES = {"inflow": ("inflow", {"relative": 0, "hull_motion": 1}),
+                     "lift_normal_to": ("lift_normal_to", {"inflow": 0, "chord": 1}),
+                     "dynamic_pressure": ("dynamic_pressure", {"inflow": 0, "forward_speed": 1}),
+                     "drag": ("drag_model", {"none": 0, "parametric": 1})}
+CONTROLLER_OPTION_CODES = {"angle_reference": ("angle_reference", {"hull": 0, "absolute": 1}),
+                           "measures": ("measures", {"hull_motion": 0, "inflow": 1})}
+
+
+def option_codes(section, table):
+    """The FMU parameters of a scenario section's options: {FMU parameter: integer code}."""
+    return {name: codes[getattr(section, key)] for key, (name, codes) in table.items()}
 
 
 class CoSimulationError(RuntimeError):
@@ -290,6 +303,8 @@ class CoSimulation:
                 "lift_model": {"linear": 0, "naca0012_static": 1}[w.lift_model], "unsteady": int(w.unsteady),
                 "chi": w.chi, "include_thrust_moment": int(w.include_thrust_moment),
                 "water_density": float(self.db.dataset.attrs.get("rho", 1025.0)), "speed": self.speed,
+                **option_codes(w, WING_OPTION_CODES),
+                "profile_drag": w.drag_cd0, "span_efficiency": w.span_efficiency or 0.0,
                 **sea_parameters(self.scenario, self.length)}
 
     def controller_gains(self):
@@ -310,7 +325,11 @@ class CoSimulation:
         c = self.scenario.controller
         params = {"law": {"paper": 0, "state_feedback": 1}[c.law], "feathering": c.feathering,
                   "theta_max": math.radians(c.theta_max_deg), "theta_rate_max": math.radians(c.theta_rate_max_deg),
-                  "wing_arm": self.scenario.wing.x_position - self.x_r}
+                  "wing_arm": self.scenario.wing.x_position - self.x_r,
+                  **option_codes(c, CONTROLLER_OPTION_CODES)}
+        if c.measures == "inflow":  # the controller's inflow sensor: the unit builds the same sea at the wing
+            params.update(wing_x_position=self.scenario.wing.x_position, wing_depth=self.scenario.wing.depth,
+                          **sea_parameters(self.scenario, self.length))
         if c.law == "state_feedback":
             params.update(zip(("k_heave", "k_pitch", "k_heave_rate", "k_pitch_rate"), self.controller_gains()))
         return params
@@ -321,7 +340,9 @@ class CoSimulation:
         w = self.scenario.wing
         return FlappingWing(WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction),
                             w.x_position, w.depth, self.speed, (self.x_r, self.z_r), w.lift_model, w.chi,
-                            w.unsteady, w.include_thrust_moment, float(self.db.dataset.attrs.get("rho", 1025.0)))
+                            w.unsteady, w.include_thrust_moment, float(self.db.dataset.attrs.get("rho", 1025.0)),
+                            inflow=w.inflow, lift_normal_to=w.lift_normal_to, dynamic_pressure=w.dynamic_pressure,
+                            drag=w.drag, profile_drag=w.drag_cd0, span_efficiency=w.span_efficiency)
 
     # --- units -----------------------------------------------------------------
     def _units(self, with_wing):

@@ -21,6 +21,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from flapfoil.models.constants import KNOT
+from flapfoil.models.lift_curves import PROFILE_DRAG_NACA0012
 
 
 class ScenarioError(ValueError):
@@ -78,6 +79,30 @@ class Wing(_Section):
     unsteady: bool = False
     chi: float = Field(default=1.0, gt=0, le=2)
     include_thrust_moment: bool = True
+    # the paper's assumptions as options; the defaults are the physical reading (docs/paper_case.md)
+    inflow: Literal["relative", "hull_motion"] = Field(
+        default="relative", description="relative: hull motion and incident orbital velocity in phi; hull_motion: "
+                                        "the paper's eq. 3, orbital velocity left out")
+    lift_normal_to: Literal["inflow", "chord"] = Field(
+        default="inflow", description="lift normal to the relative inflow (T = L sin phi) or to the chord "
+                                      "(T = L sin(pitch - theta))")
+    dynamic_pressure: Literal["inflow", "forward_speed"] = Field(
+        default="inflow", description="1/2 rho |V|^2 S or 1/2 rho U^2 S")
+    drag: Literal["none", "parametric"] = Field(
+        default="none", description="drag of the LINEAR lift model only: none (the paper's) or the parametric polar "
+                                    "C_D0 + C_L^2/(pi AR e); the NACA 0012 curve has its own section drag")
+    drag_cd0: float = Field(default=PROFILE_DRAG_NACA0012, ge=0, lt=1,
+                            description="C_D0 of the parametric polar (NACA 0012 at zero lift, Ladson 1988)")
+    span_efficiency: Optional[float] = Field(default=None, gt=0, le=1,
+                                             description="e of the parametric polar (default: the planform's, "
+                                                         "Glauert's lifting line)")
+
+    @model_validator(mode="after")
+    def _drag_for_linear_lift(self):
+        if self.drag == "parametric" and self.lift_model != "linear":
+            raise ValueError(f"drag = 'parametric' is the linear model's polar; with lift_model = "
+                             f"{self.lift_model!r} the section data give the drag: expected drag = 'none'")
+        return self
 
 
 class ControllerFMU(_Section):
@@ -95,7 +120,20 @@ class Controller(_Section):
     theta_weight: float = Field(default=1.0, gt=0, description="LQR weight on theta")
     theta_max_deg: float = Field(default=20.0, gt=0, le=90)
     theta_rate_max_deg: float = Field(default=60.0, gt=0)
+    angle_reference: Literal["hull", "absolute"] = Field(
+        default="hull", description="hull: theta relative to the hull; absolute: the law's angle is to the horizon "
+                                    "(the controller adds the hull's pitch, the paper's eq. 1-3 reading)")
+    measures: Literal["hull_motion", "inflow"] = Field(
+        default="hull_motion", description="hull_motion: dz_w/dt from the hull's rates; inflow: the relative "
+                                           "vertical velocity at the wing, waves included (paper law only)")
     fmu: Optional[ControllerFMU] = None
+
+    @model_validator(mode="after")
+    def _inflow_sensor_for_the_paper_law(self):
+        if self.measures == "inflow" and (self.law != "paper" or self.fmu is not None):
+            raise ValueError("measures = 'inflow' is an option of the built-in paper law; expected law = 'paper' "
+                             "and no controller fmu")
+        return self
 
     @field_validator("gains")
     @classmethod
@@ -118,6 +156,8 @@ class Simulation(_Section):
     output_interval: float = Field(default=0.5, gt=0, description="recording interval [s]")
     algorithm: Literal["gauss-seidel", "jacobi"] = "gauss-seidel"
     compare_without_wing: bool = Field(default=True, description="also run the bare hull for the plots")
+    statistics_window: float = Field(default=300.0, gt=0, description="window of the batch means behind the mean "
+                                     "thrust's confidence interval [s] (docs/paper_case.md: why 300 s)")
 
     @model_validator(mode="after")
     def _consistent(self):
