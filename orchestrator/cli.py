@@ -324,6 +324,7 @@ def cmd_run(args):
     summary, _, out = run_scenario(scenario, out, progress=not args.quiet, source=args.scenario or args.resume,
                                    checkpoint_every=every, resume=bool(args.resume))
     _print_summary(summary)
+    _warn_near_surface(summary)
     names = [n for n in ("timeseries.nc", "summary.json", "timeseries.png", "spectra.png", "thrust_histogram.png")
              if (Path(out) / n).is_file()]
     print(f"results in {out}/: {', '.join(names)}")
@@ -335,6 +336,20 @@ SUMMARY_KEYS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max_N
                 "pitch_significant_without_wing_rad", "alpha_rms_rad", "stall_time_fraction",
                 "alpha_beyond_naca0012_stall_fraction",
                 "mean_actuator_power_W", "wall_time_s", "realtime_factor")
+# how far to trust the numbers (orchestrator/results.py trust_statistics, docs/paper_case.md)
+SUMMARY_KEYS += ("mean_thrust_ci95_N", "thrust_window_cv", "thrust_negative_fraction", "theta_limited_fraction",
+                 "wing_submergence_min_m", "wing_near_surface_fraction")
+NEAR_SURFACE_WARNING = 0.01
+
+
+def _warn_near_surface(summary):
+    """The linear wing model assumes a deeply submerged wing: say so when the run left that behind."""
+    fraction = summary.get("wing_near_surface_fraction")
+    if fraction is not None and fraction > NEAR_SURFACE_WARNING:
+        print(f"  warning: the wing was within one mean chord ({summary['wing_mean_chord_m']:g} m) of the incident "
+              f"wave surface {100 * fraction:.1f} % of the time (least depth {summary['wing_submergence_min_m']:.2f} "
+              "m); a deeply submerged wing is assumed there (no free-surface effect, ventilation or broaching): "
+              "see docs/paper_case.md")
 
 
 def _print_summary(summary):

@@ -32,6 +32,7 @@ UNITS = {
     "wing_vertical_velocity": ("m/s", "vertical velocity of the wing"),
     "wing_vertical_displacement": ("m", "vertical motion at the wing"),
     "incident_vertical_velocity": ("m/s", "incident orbital velocity at the wing"),
+    "incident_wave_elevation": ("m", "incident wave elevation above the wing's mean position"),
     "stalled": ("1", "1 while the wing is stalled"),
 }
 
@@ -88,6 +89,7 @@ def summarise(record, scenario, wing_arm=None, bare=None):
                           np.abs(c["angle_of_attack"]) > _naca0012_stall_angle(scenario))),
                       "mean_actuator_power_W": float(np.mean(c["actuator_power"])),
                       "wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))})
+            s.update(trust_statistics(c, scenario))
         if bare is not None:
             b = {k.split(".", 1)[1]: v[: t.size][keep] for k, v in bare.columns.items()}
             s["heave_significant_without_wing_m"] = 4 * float(np.std(b["heave"]))
@@ -95,6 +97,78 @@ def summarise(record, scenario, wing_arm=None, bare=None):
             if wing_arm is not None:
                 s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
     return s
+
+
+def batch_means(x, dt, window):
+    """(mean, half-width of its 95 % interval, coefficient of variation of the window means, windows).
+
+    Batch means: the record is cut into non-overlapping windows of ``window`` seconds (the incomplete
+    last one dropped); when a window is much longer than the autocorrelation time the window means are
+    nearly independent and normal, and Student's t with (windows - 1) degrees of freedom gives the
+    interval.  Fewer than two windows: (mean, None, None, windows).
+    """
+    from scipy.stats import t as student_t
+
+    x = np.asarray(x, dtype=float)
+    per = int(round(window / dt))
+    n = x.size // per if per > 0 else 0
+    if n < 2:
+        return float(np.mean(x)), None, None, n
+    means = x[: n * per].reshape(n, per).mean(axis=1)
+    spread = float(np.std(means, ddof=1))
+    centre = float(np.mean(means))
+    half = float(student_t.ppf(0.975, n - 1)) * spread / math.sqrt(n)
+    return centre, half, (spread / abs(centre) if centre != 0 else None), n
+
+
+def integrated_autocorrelation_time(x, dt, c=5.0):
+    """tau_int = integral of the autocorrelation over 0..inf [s], so that var(mean over T) = 2 tau_int var(x)/T.
+
+    Sokal's automatic window: the sum of rho_k stops at the first M >= c tau(M) (in steps), which keeps
+    the noise of the autocorrelation's tail out of the estimate.
+    """
+    x = np.asarray(x, dtype=float) - np.mean(x)
+    n = x.size
+    f = np.fft.rfft(x, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n]
+    rho = acf / acf[0]
+    tau = 0.5 + np.cumsum(rho[1:])  # in steps, tau(M) = 1/2 + sum_{k=1}^{M} rho_k
+    m = np.arange(1, n)
+    ok = np.flatnonzero(m >= c * tau)
+    return float(tau[ok[0]] * dt) if ok.size else float(tau[-1] * dt)
+
+
+def trust_statistics(c, scenario):
+    """What tells a reader how far to trust a run's numbers: the mean thrust's 95 % interval and window
+    spread, how often thrust is negative and theta at its limits, and how close the wing comes to the surface.
+
+    c: the recorded columns after the ramp (every macro step).
+
+    Submergence (docs/paper_case.md): the least depth of the wing's root chord line below the local
+    incident wave surface, s = d + eta(x_w) - z_w - max(p c_r sin beta, -(1 - p) c_r sin beta), with
+    z_w = xi3 - (x_w - x_r) xi5 the pivot's vertical motion, beta = theta - xi5 the chord's nose-up angle,
+    p the pivot fraction; the hull's own waves (bow wave, radiation, diffraction) are not in eta.
+    """
+    sim, w, ctl = scenario.simulation, scenario.wing, scenario.controller
+    h = sim.step
+    thrust = c["thrust"]
+    _, half, cv, windows = batch_means(thrust, h, sim.statistics_window)
+    out = {"mean_thrust_ci95_N": half, "thrust_window_cv": cv, "statistics_windows": windows,
+           "thrust_negative_fraction": float(np.mean(thrust < 0))}
+    theta = c["theta"]
+    if ctl.fmu is None:  # a foreign controller's own limits are not known here
+        at_angle = np.abs(theta) >= math.radians(ctl.theta_max_deg) * (1 - 1e-12)
+        at_rate = np.zeros_like(at_angle)
+        at_rate[1:] = np.abs(np.diff(theta)) >= math.radians(ctl.theta_rate_max_deg) * h * (1 - 1e-9)
+        out["theta_limited_fraction"] = float(np.mean(at_angle | at_rate))
+    if "incident_wave_elevation" in c:
+        beta = theta - c["pitch"]
+        rise = w.root_chord * np.maximum(w.pivot_fraction * np.sin(beta), -(1 - w.pivot_fraction) * np.sin(beta))
+        depth = w.depth + c["incident_wave_elevation"] - c["wing_vertical_displacement"] - rise
+        mean_chord = 0.5 * (w.root_chord + w.tip_chord)  # S / b of the trapezoid
+        out.update({"wing_submergence_min_m": float(np.min(depth)), "wing_near_surface_fraction":
+                    float(np.mean(depth < mean_chord)), "wing_mean_chord_m": mean_chord})
+    return out
 
 
 def _naca0012_stall_angle(scenario):

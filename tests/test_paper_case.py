@@ -141,3 +141,126 @@ def test_every_option_reaches_the_fmus_and_they_run_the_models_bit_for_bit(tmp_p
     np.testing.assert_array_equal(pitch, record.columns["hull.pitch"])
     default = CoSimulation(load_scenario(SCENARIOS / "paper_ss5_10p6kn.yaml", sets[:2]), db).run()
     assert np.max(np.abs(default.columns["wing.thrust"] - thrust)) > 100.0  # the options do change the run
+
+
+# --- statistics a reader can trust -----------------------------------------------------------------------
+
+def ar1(phi, noise):
+    """x_i = phi x_(i-1) + e_i."""
+    from scipy.signal import lfilter
+
+    return lfilter([1.0], [1.0, -phi], noise)
+
+
+def test_batch_means_interval_covers_the_true_mean_95_percent_of_the_time():
+    from flapfoil.orchestrator.results import batch_means
+
+    rng = np.random.default_rng(7)
+    covered, trials = 0, 400
+    for _ in range(trials):
+        x = ar1(0.8, rng.normal(size=6000))  # autocorrelated like a thrust record, true mean 2.0
+        mean, half, cv, n = batch_means(x + 2.0, 0.1, 30.0)  # windows of 300 steps, 20 of them
+        assert n == 20
+        covered += abs(mean - 2.0) <= half
+    assert 0.92 <= covered / trials <= 0.98
+    assert batch_means(np.ones(10), 0.1, 30.0)[1] is None  # under two windows: no interval
+
+
+def test_integrated_autocorrelation_time_of_an_ar1_process():
+    from flapfoil.orchestrator.results import integrated_autocorrelation_time
+
+    rng = np.random.default_rng(3)
+    phi, n, dt = 0.9, 200_000, 0.05
+    x = ar1(phi, rng.normal(size=n))
+    # rho_k = phi^k: 1/2 + sum_k rho_k = (1 + phi) / (2 (1 - phi)) steps
+    assert integrated_autocorrelation_time(x, dt) == pytest.approx((1 + phi) / (2 * (1 - phi)) * dt, rel=0.1)
+
+
+def test_theta_limits_and_submergence_statistics_on_a_prescribed_record():
+    from flapfoil.orchestrator.results import trust_statistics
+    from flapfoil.orchestrator.scenario import Scenario
+
+    scenario = Scenario(simulation={"statistics_window": 50.0})
+    n = 4000
+    h = scenario.simulation.step
+    theta = np.zeros(n)
+    rate_step = math.radians(60.0) * h
+    theta[:7] = np.arange(7) * rate_step  # up at the rate limit (6 steps of it) ...
+    theta[7:107] = math.radians(20.0)  # ... to the angle limit, held 100 steps (the first of them rate-limited too)
+    theta[107:113] = math.radians(20.0) - np.arange(1, 7) * rate_step  # back down at the rate limit, 6 steps
+    theta[113:] = 0.0  # the last 0.035 rad within the rate
+    pitch = np.zeros(n)
+    c = {"thrust": np.where(np.arange(n) % 4 == 0, -1.0, 3.0), "theta": theta, "pitch": pitch,
+         "incident_wave_elevation": np.zeros(n), "wing_vertical_displacement": np.zeros(n)}
+    c["wing_vertical_displacement"][3000:3040] = 6.5  # 0.5 m below the calm surface: under one mean chord
+    s = trust_statistics(c, scenario)
+    assert s["thrust_negative_fraction"] == 0.25
+    assert s["theta_limited_fraction"] == pytest.approx((6 + 100 + 6) / n)
+    assert s["wing_near_surface_fraction"] == pytest.approx(40 / n)
+    # nose up by 20 deg about the pivot at c/3: the leading edge rises c_r/3 sin 20 deg
+    assert s["wing_submergence_min_m"] == pytest.approx(7.0 - 6.5, abs=1e-12)
+    c["wing_vertical_displacement"][:] = 0.0
+    assert trust_statistics(c, scenario)["wing_submergence_min_m"] == pytest.approx(
+        7.0 - math.sin(math.radians(20.0)) / 3, rel=1e-12)
+    c["theta"] = -c["theta"]  # nose down: the trailing edge, 2/3 of the chord aft of the pivot, rises
+    assert trust_statistics(c, scenario)["wing_submergence_min_m"] == pytest.approx(
+        7.0 - 2 * math.sin(math.radians(20.0)) / 3, rel=1e-12)
+    # a thrust record that repeats every 4 steps: four windows of 50 s, all with the same mean
+    assert s["statistics_windows"] == 4
+    assert s["mean_thrust_ci95_N"] == pytest.approx(0.0, abs=1e-12) and s["thrust_window_cv"] == pytest.approx(0, abs=1e-12)
+
+
+@pytest.fixture(scope="module")
+def default_case(tmp_path_factory):
+    """The paper's 3-hour case at 10.6 kn as it ships (with the wing; the bare hull is not needed here)."""
+    import os
+
+    from flapfoil.orchestrator.master import CoSimulation
+    from flapfoil.orchestrator.results import summarise
+    from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
+
+    old = os.environ.get("FLAPFOIL_CACHE")
+    os.environ["FLAPFOIL_CACHE"] = str(tmp_path_factory.getbasetemp() / "flapfoil_cache")
+    try:
+        scenario = load_scenario(SCENARIOS / "paper_ss5_10p6kn.yaml")
+        sim = CoSimulation(scenario, check_against_hull(scenario))
+        record = sim.run()
+    finally:
+        if old is None:
+            os.environ.pop("FLAPFOIL_CACHE")
+        else:
+            os.environ["FLAPFOIL_CACHE"] = old
+    assert not record.failed, record.failed
+    return summarise(record, scenario, scenario.wing.x_position - sim.x_r)
+
+
+def test_the_default_case_is_unchanged_to_the_printed_digits(default_case):
+    """Every option at its default: today's 9425.56 N and 4.92121 m, as `flapfoil run` prints them."""
+    assert f"{default_case['mean_thrust_N']:.6g}" == "9425.56"
+    assert f"{default_case['heave_significant_m']:.6g}" == "4.92121"
+    assert f"{default_case['pitch_significant_rad']:.6g}" == "0.277819"
+
+
+def test_the_default_case_reports_how_far_to_trust_it(default_case, tmp_path, capsys):
+    import json
+
+    from flapfoil.orchestrator.cli import _warn_near_surface, main
+
+    s = default_case
+    assert s["statistics_windows"] == 35  # (10800 - 20) s in windows of 300 s
+    # the mean is known to a few per cent, the 5-minute windows scatter by tens of per cent
+    assert 0 < s["mean_thrust_ci95_N"] < 0.2 * s["mean_thrust_N"]
+    assert 0.05 < s["thrust_window_cv"] < 1.0
+    assert 0.1 < s["thrust_negative_fraction"] < 0.4  # thrust is negative a good part of the time (issue: 24 %)
+    assert 0 < s["theta_limited_fraction"] < 0.1
+    assert s["wing_submergence_min_m"] < 7.0 and 0 <= s["wing_near_surface_fraction"] < 1
+    (tmp_path / "summary.json").write_text(json.dumps(s))
+    assert main(["compare", str(tmp_path)]) == 0
+    shown = capsys.readouterr().out
+    for key in ("mean_thrust_ci95_N", "thrust_window_cv", "thrust_negative_fraction", "theta_limited_fraction",
+                "wing_submergence_min_m", "wing_near_surface_fraction"):
+        assert key in shown
+    _warn_near_surface({**s, "wing_near_surface_fraction": 0.02})
+    assert "warning: the wing was within one mean chord (0.75 m)" in capsys.readouterr().out
+    _warn_near_surface({**s, "wing_near_surface_fraction": 0.005})
+    assert capsys.readouterr().out == ""
