@@ -100,7 +100,7 @@ class LiftCurve:
         self._parametric = drag == "parametric"
         self.profile_drag = float(profile_drag)
         self.span_efficiency = float(span_efficiency)
-        self._induced = 1.0 / (math.pi * self.aspect_ratio * self.span_efficiency)  # C_Di / C_L^2
+        self.induced_drag_factor = 1.0 / (math.pi * self.aspect_ratio * self.span_efficiency)  # C_Di / C_L^2
         if model == "naca0012_static":
             a, cl, cd = naca0012_static_table(airfoil_dir)
             self._alpha = np.radians(a)
@@ -145,13 +145,13 @@ class LiftCurve:
         if isinstance(alpha, float):  # the per-step path: plain floats
             if self.model == "linear":
                 cl = self.chi * 2 * math.pi * self.span_factor * alpha
-                return cl, (self.profile_drag + self._induced * cl * cl if self._parametric else 0.0)
+                return cl, (self.profile_drag + self.induced_drag_factor * cl * cl if self._parametric else 0.0)
             cl, cd = self._section_scalar(alpha * self.span_factor)
             cl = self.chi * cl
             return cl, cd + cl * cl / (math.pi * self.aspect_ratio)
         if self.model == "linear":
             cl = self.chi * 2 * math.pi * self.span_factor * np.asarray(alpha, dtype=float)
-            return cl, (self.profile_drag + self._induced * cl**2 if self._parametric else np.zeros_like(cl))
+            return cl, (self.profile_drag + self.induced_drag_factor * cl**2 if self._parametric else np.zeros_like(cl))
         cl, cd = self._section(np.asarray(alpha, dtype=float) * self.span_factor)
         cl = self.chi * cl
         return cl, cd + cl**2 / (math.pi * self.aspect_ratio)
