@@ -143,8 +143,38 @@ def cmd_rao(args):
     csv.write_text("\n".join(rows) + "\n")
     print(f"wrote {png} and {csv}")
     if args.wing:
+        _wing_resonance(raos, overlay, out, title)
         _print_sea_statistics(db, chosen, args)
     return 0
+
+
+def wing_resonance_rows(raos, overlay):
+    """Per speed: the heave and pitch RAO peaks without and with the wing and the reduction at the with-wing
+    heave peak (the paper's 'significant reduction near resonance', Fig. 2c, d)."""
+    rows = []
+    for r, o in zip(raos, overlay):
+        i = int(np.argmax(o.heave_rao.values))  # the with-wing heave peak
+        row = {"froude_number": r.attrs["froude_number"], "speed_m_s": r.attrs["forward_speed_m_s"],
+               "lambda_over_L_at_wing_heave_peak": float(o.lambda_over_L[i]), "omega_rad_s": float(o.omega[i])}
+        for key in ("heave_rao", "pitch_rao"):
+            row[f"{key}_peak"], row[f"{key}_peak_with_wing"] = float(r[key].max()), float(o[key].max())
+            row[f"{key}_reduction_at_peak"] = float(1 - o[key].values[i] / r[key].values[i])
+        rows.append(row)
+    return rows
+
+
+def _wing_resonance(raos, overlay, out, title):
+    from .plots import plot_wing_raos
+
+    png = plot_wing_raos(raos, overlay, out / "rao_wing.png", title=title)
+    print(f"wrote {png}: Fig. 2 (c, d), RAOs without and with the wing and the reduction")
+    print("     Fn  lambda/L at wing heave peak  heave peak bare / wing  reduction  pitch peak bare / wing  "
+          "reduction there")
+    for row in wing_resonance_rows(raos, overlay):
+        print(f"  {row['froude_number']:5.3f}  {row['lambda_over_L_at_wing_heave_peak']:27.3f}  "
+              f"{row['heave_rao_peak']:10.3f} / {row['heave_rao_peak_with_wing']:.3f}  "
+              f"{100 * row['heave_rao_reduction_at_peak']:8.1f} %  {row['pitch_rao_peak']:10.3f} / "
+              f"{row['pitch_rao_peak_with_wing']:.3f}  {100 * row['pitch_rao_reduction_at_peak']:8.1f} %")
 
 
 def _paper_wing(db, speed, unsteady=False):

@@ -37,12 +37,7 @@ def plot_raos(raos, path, title="", overlay=None, overlay_label="with wing"):
         ax.set_xlim(0.4, 3.2)
         ax.set_ylim(bottom=0)
     axes[0].legend(fontsize=8)
-    if title:
-        fig.suptitle(title)
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path, title)
 
 
 def plot_radiation_fit(fit, omega_e, added_mass, damping, path):
@@ -224,3 +219,41 @@ def plot_sweep(ds, sweep, path):
     fig.suptitle(f"sweep {sweep.name}")
     fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
+
+
+def plot_wing_raos(raos, overlay, path, title=""):
+    """The paper's Fig. 2 (c, d): heave and pitch RAO without and with the wing against lambda/L, and the
+    reduction the wing gives, one column per quantity, one colour per speed."""
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, constrained_layout=True,
+                             gridspec_kw={"height_ratios": [2, 1]})
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for n, (r, o) in enumerate(zip(raos, overlay)):
+        c = colours[n % len(colours)]
+        mask = (r.lambda_over_L >= 0.4) & (r.lambda_over_L <= 4.0)
+        r, o = r.where(mask, drop=True), o.where(mask, drop=True)
+        label = f"Fn = {r.attrs['froude_number']:.3f}"
+        for j, key in enumerate(("heave_rao", "pitch_rao")):
+            axes[0, j].plot(r.lambda_over_L, r[key], color=c, label=f"{label}, no wing")
+            axes[0, j].plot(o.lambda_over_L, o[key], "--", color=c, label=f"{label}, with wing")
+            shown = r[key] > 0.1 * float(r[key].max())  # the ratio of two near-zero RAOs says nothing
+            axes[1, j].plot(r.lambda_over_L[shown], 100 * (1 - o[key] / r[key])[shown], color=c, label=label)
+    axes[0, 0].set_ylabel(r"heave $|\xi_3|/A$")
+    axes[0, 1].set_ylabel(r"pitch $|\xi_5|/(kA)$")
+    axes[1, 0].set_ylabel("reduction by the wing [%]")
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.3)
+        ax.set_xlim(0.4, 4.0)
+    for ax in axes[1]:
+        ax.set_xlabel(r"$\lambda/L$")
+    axes[0, 0].legend(fontsize=8)
+    return _save(fig, path, title)
+
+
+def _save(fig, path, title=""):
+    """Title, write the PNG (its folder made), close the figure."""
+    if title:
+        fig.suptitle(title)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return Path(path)

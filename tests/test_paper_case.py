@@ -264,3 +264,37 @@ def test_the_default_case_reports_how_far_to_trust_it(default_case, tmp_path, ca
     assert "warning: the wing was within one mean chord (0.75 m)" in capsys.readouterr().out
     _warn_near_surface({**s, "wing_near_surface_fraction": 0.005})
     assert capsys.readouterr().out == ""
+
+
+def test_regular_wave_at_the_with_wing_heave_peak_gives_the_frequency_domain_reduction(tmp_path_factory,
+                                                                                        monkeypatch):
+    """The paper's Fig. 2 (c, d) co-simulated: heave and pitch amplitudes with and without the wing in the
+    same regular wave, against the coupled frequency-domain RAOs at that wave (5 % of the reduction)."""
+    from flapfoil.models.coupled_frequency_domain import coupled_raos
+    from flapfoil.models.seakeeping import response_amplitude_operators
+    from flapfoil.orchestrator.master import CoSimulation, sea_components
+    from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
+
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    scenario = load_scenario(SCENARIOS / "regular_resonance.yaml")
+    db = check_against_hull(scenario)
+    sim = CoSimulation(scenario, db)
+    with_wing, bare = sim.run(), sim.run(with_wing=False)
+    assert not with_wing.failed and not bare.failed
+    wave = sea_components(scenario, sim.length)
+    we, omega = float(wave.encounter_frequency(sim.speed)[0]), float(wave.omega[0])
+
+    def amplitude(record, key):  # least-squares harmonic at the encounter frequency, after the transients
+        keep = record.time >= 150.0
+        t = record.time[keep]
+        basis = np.column_stack([np.cos(we * t), np.sin(we * t), np.ones(t.size)])
+        c = np.linalg.lstsq(basis, record.columns[key][keep], rcond=None)[0]
+        return math.hypot(c[0], c[1])
+
+    fd_wing = coupled_raos(db, sim.model_wing(), scenario.controller.feathering, [omega])
+    fd_bare = response_amplitude_operators(db, sim.speed, [omega])
+    for key in ("heave", "pitch"):
+        reduction = 1 - amplitude(with_wing, f"hull.{key}") / amplitude(bare, f"hull.{key}")
+        expected = 1 - abs(fd_wing[key].values[0]) / abs(fd_bare[key].values[0])
+        assert expected > 0.1  # near resonance the wing cuts the motion by well over 10 %
+        assert reduction == pytest.approx(expected, rel=0.05), key
