@@ -298,3 +298,24 @@ def test_regular_wave_at_the_with_wing_heave_peak_gives_the_frequency_domain_red
         expected = 1 - abs(fd_wing[key].values[0]) / abs(fd_bare[key].values[0])
         assert expected > 0.1  # near resonance the wing cuts the motion by well over 10 %
         assert reduction == pytest.approx(expected, rel=0.05), key
+
+
+def test_under_the_papers_set_thrust_is_never_negative():
+    """hull_motion inflow and the absolute angle: alpha = -(1 - w) atan-like(dz_w/dt / U) and phi = atan(-dz_w/dt / U)
+    share their sign, so T = L sin phi >= 0 whatever the motion (the paper's thrust, 0-20000 kp, is never
+    negative); today's reading, with v_inc and xi5 in alpha, gives negative thrust."""
+    rng = np.random.default_rng(5)
+    paper, today = wing(inflow="hull_motion"), wing()
+    negative_today = 0
+    for _ in range(2000):
+        heave_velocity, pitch_velocity, pitch, v_inc = rng.normal(0, [2.0, 0.1, 0.1, 1.5])
+        for w, reference in ((paper, "absolute"), (today, "hull")):
+            law = PaperPitchLaw(0.5, angle_reference=reference, wing_arm=w.arm, theta_max=math.radians(90))
+            theta = law.step(0.0, pitch, heave_velocity, pitch_velocity, U, 0.0)
+            k = WingKinematics(0.0, pitch, heave_velocity, pitch_velocity, theta, incident_vertical_velocity=v_inc)
+            thrust = w.forces(k)["thrust"]
+            if w is paper:
+                assert thrust >= 0.0
+            else:
+                negative_today += thrust < 0
+    assert negative_today > 200
