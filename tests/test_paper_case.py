@@ -319,3 +319,25 @@ def test_under_the_papers_set_thrust_is_never_negative():
             else:
                 negative_today += thrust < 0
     assert negative_today > 200
+
+
+@pytest.mark.parametrize("speed_kn", [10.6, 12.9])
+def test_under_the_papers_set_mean_thrust_is_half_rho_S_a_one_minus_w_var_zdot(speed_kn):
+    """Frequency domain, paper's set: alpha = (1 - w) phi and phi = -dz_w/dt / U, so the second-order mean thrust
+    G E[alpha phi] = 1/2 rho S a (1 - w) var(dz_w/dt): U cancels, and thrust follows the variance of the wing's
+    vertical velocity, which rises with encounter frequency (docs/paper_case.md)."""
+    from flapfoil.models.constants import KNOT
+    from flapfoil.models.coupled_frequency_domain import coupled_raos, spectral_statistics
+    from flapfoil.models.hydrodynamic_database import default_database_path, load_database
+    from flapfoil.models.waves import SeaState
+
+    db = load_database(default_database_path("paper_ship"))
+    speed = float(db.speeds[np.argmin(np.abs(db.speeds - speed_kn * KNOT))])
+    paper = FlappingWing(WingGeometry(), 15.0, 7.0, speed, db.rotation_centre, "linear", inflow="hull_motion")
+    sea = SeaState.from_parameters().components()
+    s = spectral_statistics(coupled_raos(db, paper, 0.5, angle_reference="absolute"), sea, paper)
+    a = paper.lift_curve.slope
+    assert s["mean_thrust_N"] == pytest.approx(0.5 * paper.rho * 4.5 * a * 0.5 * s["relative_vertical_velocity_variance"],
+                                               rel=1e-12)
+    today = FlappingWing(WingGeometry(), 15.0, 7.0, speed, db.rotation_centre, "linear")
+    assert spectral_statistics(coupled_raos(db, today, 0.5), sea, today)["mean_thrust_N"] < s["mean_thrust_N"]
