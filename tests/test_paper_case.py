@@ -341,3 +341,21 @@ def test_under_the_papers_set_mean_thrust_is_half_rho_S_a_one_minus_w_var_zdot(s
                                                rel=1e-12)
     today = FlappingWing(WingGeometry(), 15.0, 7.0, speed, db.rotation_centre, "linear")
     assert spectral_statistics(coupled_raos(db, today, 0.5), sea, today)["mean_thrust_N"] < s["mean_thrust_N"]
+
+
+@pytest.mark.parametrize("sets,message", [
+    (["wing.inflow=waves"], "key 'wing.inflow' = 'waves'"),
+    (["wing.drag=parametric", "wing.lift_model=naca0012_static"], "the linear model's polar"),
+    (["controller.law=state_feedback", "controller.measures=inflow"], "option of the built-in paper law"),
+    (["controller.angle_reference=earth"], "key 'controller.angle_reference'"),
+    (["simulation.statistics_window=0"], "key 'simulation.statistics_window'"),
+])
+def test_a_bad_option_is_one_clear_error(sets, message, capsys):
+    from flapfoil.orchestrator.cli import main
+
+    args = ["scenario", "check", str(SCENARIOS / "paper_ss5_10p6kn.yaml")]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
