@@ -69,8 +69,8 @@ def naca0012_static_table(airfoil_dir=AIRFOIL_DIR):
 class LiftCurve:
     """C_L(alpha) and C_D(alpha) of the finite wing.
 
-    model: 'linear' (the paper: C_L = chi 2 pi AR/(AR+2) alpha, no drag, never
-    stalls) or 'naca0012_static' (the composite table with stall, profile
+    model: 'linear' (the paper: C_L = chi 2 pi AR/(AR+2) alpha, never stalls; no drag, or with
+    ``drag='parametric'`` the polar C_D0 + C_L^2/(pi AR e)) or 'naca0012_static' (the composite table with stall, profile
     plus induced drag).  ``stall_angle`` [rad] is the geometric angle of the
     finite wing's C_L maximum.
     """
