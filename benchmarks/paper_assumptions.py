@@ -6,11 +6,11 @@ Every row is a 3-hour run of scenarios/paper_ss5_{10p6,12p9}kn.yaml with the row
 (``--set`` values).  By default the runs step the models the FMUs wrap in-process
 (orchestrator/in_process.py: the same numbers as the FMU co-simulation, bit for bit, a test checks
 it) because that is ~4 x faster; ``--fmu`` runs them through the FMUs instead.  Printed: mean thrust
-[kp] with the half-width of its 95 % interval (batch means over 300 s windows), the thrust's
+[kp] with the half-width of its 95 % interval (batch means over 60 s windows), the thrust's
 window CV and negative fraction, significant heave and pitch, then
 
 * the thrust's integrated autocorrelation time and the interval's half-width for other windows
-  (why 300 s), default case at 10.6 kn;
+  (why 60 s), default case at 10.6 kn;
 * the record-length statistics: how often windows of N minutes give 12.9 / 10.6 kn mean-thrust
   ratios <= 0.69 (the paper's 2000 / 2900 kp), same-time windows and all pairs of windows;
 * the frequency-domain reference of the same cases (second-order mean thrust, and the variance of

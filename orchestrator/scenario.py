@@ -156,8 +156,11 @@ class Simulation(_Section):
     output_interval: float = Field(default=0.5, gt=0, description="recording interval [s]")
     algorithm: Literal["gauss-seidel", "jacobi"] = "gauss-seidel"
     compare_without_wing: bool = Field(default=True, description="also run the bare hull for the plots")
-    statistics_window: float = Field(default=300.0, gt=0, description="window of the batch means behind the mean "
-                                     "thrust's confidence interval [s] (docs/paper_case.md: why 300 s)")
+    # 60 s: much longer than the thrust's correlation time (1.4 s measured), shorter than the slowest beat of the
+    # discretised sea (2 pi / spacing of the encounter frequencies, ~300 s for 200 components), beyond which
+    # window means scatter less than a real sea's would (docs/paper_case.md, the window study)
+    statistics_window: float = Field(default=60.0, gt=0, description="window of the batch means behind the mean "
+                                     "thrust's confidence interval [s] (docs/paper_case.md: why 60 s)")
 
     @model_validator(mode="after")
     def _consistent(self):

@@ -247,10 +247,10 @@ def test_the_default_case_reports_how_far_to_trust_it(default_case, tmp_path, ca
     from flapfoil.orchestrator.cli import _warn_near_surface, main
 
     s = default_case
-    assert s["statistics_windows"] == 35  # (10800 - 20) s in windows of 300 s
-    # the mean is known to a few per cent, the 5-minute windows scatter by tens of per cent
-    assert 0 < s["mean_thrust_ci95_N"] < 0.2 * s["mean_thrust_N"]
-    assert 0.05 < s["thrust_window_cv"] < 1.0
+    assert s["statistics_windows"] == 179  # (10800 - 20) s in windows of 60 s
+    # the mean is known to a few per cent, the 1-minute windows scatter by tens of per cent
+    assert 0.02 * s["mean_thrust_N"] < s["mean_thrust_ci95_N"] < 0.1 * s["mean_thrust_N"]
+    assert 0.2 < s["thrust_window_cv"] < 0.6
     assert 0.1 < s["thrust_negative_fraction"] < 0.4  # thrust is negative a good part of the time (issue: 24 %)
     assert 0 < s["theta_limited_fraction"] < 0.1
     assert s["wing_submergence_min_m"] < 7.0 and 0 <= s["wing_near_surface_fraction"] < 1
