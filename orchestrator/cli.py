@@ -157,8 +157,38 @@ def cmd_rao(args):
     csv.write_text("\n".join(rows) + "\n")
     print(f"wrote {png} and {csv}")
     if args.wing:
+        _wing_resonance(raos, overlay, out, title)
         _print_sea_statistics(db, chosen, args)
     return 0
+
+
+def wing_resonance_rows(raos, overlay):
+    """Per speed: the heave and pitch RAO peaks without and with the wing and the reduction at the with-wing
+    heave peak (the paper's 'significant reduction near resonance', Fig. 2c, d)."""
+    rows = []
+    for r, o in zip(raos, overlay):
+        i = int(np.argmax(o.heave_rao.values))  # the with-wing heave peak
+        row = {"froude_number": r.attrs["froude_number"], "speed_m_s": r.attrs["forward_speed_m_s"],
+               "lambda_over_L_at_wing_heave_peak": float(o.lambda_over_L[i]), "omega_rad_s": float(o.omega[i])}
+        for key in ("heave_rao", "pitch_rao"):
+            row[f"{key}_peak"], row[f"{key}_peak_with_wing"] = float(r[key].max()), float(o[key].max())
+            row[f"{key}_reduction_at_peak"] = float(1 - o[key].values[i] / r[key].values[i])
+        rows.append(row)
+    return rows
+
+
+def _wing_resonance(raos, overlay, out, title):
+    from .plots import plot_wing_raos
+
+    png = plot_wing_raos(raos, overlay, out / "rao_wing.png", title=title)
+    print(f"wrote {png}: Fig. 2 (c, d), RAOs without and with the wing and the reduction")
+    print("     Fn  lambda/L at wing heave peak  heave peak bare / wing  reduction  pitch peak bare / wing  "
+          "reduction there")
+    for row in wing_resonance_rows(raos, overlay):
+        print(f"  {row['froude_number']:5.3f}  {row['lambda_over_L_at_wing_heave_peak']:27.3f}  "
+              f"{row['heave_rao_peak']:10.3f} / {row['heave_rao_peak_with_wing']:.3f}  "
+              f"{100 * row['heave_rao_reduction_at_peak']:8.1f} %  {row['pitch_rao_peak']:10.3f} / "
+              f"{row['pitch_rao_peak_with_wing']:.3f}  {100 * row['pitch_rao_reduction_at_peak']:8.1f} %")
 
 
 def _paper_wing(db, speed, unsteady=False):
@@ -356,6 +386,7 @@ def cmd_run(args):
     summary, _, out = run_scenario(scenario, out, progress=not args.quiet, source=args.scenario or args.resume,
                                    checkpoint_every=every, resume=bool(args.resume), overwrite=args.overwrite)
     _print_summary(summary)
+    _warn_near_surface(summary)
     names = [n for n in ("timeseries.nc", "summary.json", "timeseries.png", "spectra.png", "thrust_histogram.png")
              if (Path(out) / n).is_file()]
     print(f"results in {out}/: {', '.join(names)}")
@@ -371,6 +402,20 @@ SUMMARY_KEYS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max_N
                 "pitch_significant_without_wing_rad", "alpha_rms_rad", "stall_time_fraction",
                 "alpha_beyond_naca0012_stall_fraction",
                 "mean_actuator_power_W", "wall_time_s", "realtime_factor")
+# how far to trust the numbers (orchestrator/results.py trust_statistics, docs/paper_case.md)
+SUMMARY_KEYS += ("mean_thrust_ci95_N", "thrust_window_cv", "thrust_negative_fraction", "theta_limited_fraction",
+                 "wing_submergence_min_m", "wing_near_surface_fraction")
+NEAR_SURFACE_WARNING = 0.01
+
+
+def _warn_near_surface(summary):
+    """The linear wing model assumes a deeply submerged wing: say so when the run left that behind."""
+    fraction = summary.get("wing_near_surface_fraction")
+    if fraction is not None and fraction > NEAR_SURFACE_WARNING:
+        print(f"  warning: the wing was within one mean chord ({summary['wing_mean_chord_m']:g} m) of the incident "
+              f"wave surface {100 * fraction:.1f} % of the time (least depth {summary['wing_submergence_min_m']:.2f} "
+              "m); a deeply submerged wing is assumed there (no free-surface effect, ventilation or broaching): "
+              "see docs/paper_case.md")
 
 
 def _print_summary(summary):

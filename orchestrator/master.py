@@ -49,6 +49,21 @@ from .system import (RECORDED, Connection, System, Unit, expand_connections, par
 
 SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}
 
+#: the paper's assumptions: scenario key -> (FMU parameter, scenario value -> its integer code);
+#: fmus/wing_slave.py and fmus/controller_slave.py document the same codes
+WING_OPTION_CODES = {"inflow": ("inflow", {"relative": 0, "hull_motion": 1}),
+                     "lift_normal_to": ("lift_normal_to", {"inflow": 0, "chord": 1}),
+                     "dynamic_pressure": ("dynamic_pressure", {"inflow": 0, "forward_speed": 1}),
+                     "drag": ("drag_model", {"none": 0, "parametric": 1})}
+CONTROLLER_OPTION_CODES = {"angle_reference": ("angle_reference", {"hull": 0, "absolute": 1}),
+                           "measures": ("measures", {"hull_motion": 0, "inflow": 1})}
+
+
+def option_codes(section, table):
+    """The FMU parameters of a scenario section's options: {FMU parameter: integer code}."""
+    return {name: codes[getattr(section, key)] for key, (name, codes) in table.items()}
+
+
 class CoSimulationError(RuntimeError):
     """A unit failed during the run: names the unit and the simulated time."""
 
@@ -346,6 +361,8 @@ class CoSimulation:
                 "lift_model": {"linear": 0, "naca0012_static": 1}[w.lift_model], "unsteady": int(w.unsteady),
                 "chi": w.chi, "include_thrust_moment": int(w.include_thrust_moment),
                 "water_density": float(self.db.dataset.attrs.get("rho", 1025.0)), "speed": self.speed,
+                **option_codes(w, WING_OPTION_CODES),
+                "profile_drag": w.drag_cd0, "span_efficiency": w.span_efficiency or 0.0,
                 **sea_parameters(self.scenario, self.length)}
 
     def controller_gains(self, controller=None, wing=None):
@@ -369,7 +386,10 @@ class CoSimulation:
         w = wing or self.scenario.wing
         params = {"law": {"paper": 0, "state_feedback": 1}[c.law], "feathering": c.feathering,
                   "theta_max": math.radians(c.theta_max_deg), "theta_rate_max": math.radians(c.theta_rate_max_deg),
-                  "wing_arm": w.x_position - self.x_r, "speed": self.speed}
+                  "wing_arm": w.x_position - self.x_r, "speed": self.speed,
+                  **option_codes(c, CONTROLLER_OPTION_CODES)}
+        if c.measures == "inflow":  # the controller's inflow sensor: the unit builds the same sea at the wing
+            params.update(wing_x_position=w.x_position, wing_depth=w.depth, **sea_parameters(self.scenario, self.length))
         if c.law == "state_feedback":
             params.update(zip(("k_heave", "k_pitch", "k_heave_rate", "k_pitch_rate"), self.controller_gains(c, w)))
         return params
@@ -380,7 +400,9 @@ class CoSimulation:
         w = wing or self.scenario.wing
         return FlappingWing(WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction),
                             w.x_position, w.depth, self.speed, (self.x_r, self.z_r), w.lift_model, w.chi,
-                            w.unsteady, w.include_thrust_moment, float(self.db.dataset.attrs.get("rho", 1025.0)))
+                            w.unsteady, w.include_thrust_moment, float(self.db.dataset.attrs.get("rho", 1025.0)),
+                            inflow=w.inflow, lift_normal_to=w.lift_normal_to, dynamic_pressure=w.dynamic_pressure,
+                            drag=w.drag, profile_drag=w.drag_cd0, span_efficiency=w.span_efficiency)
 
     def wing_sections(self, system=None):
         """{wing unit: its wing section} of the system's built-in wings."""

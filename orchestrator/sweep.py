@@ -286,6 +286,10 @@ def _execute(todo, cases_dir, workers, scheduler, progress):
             interrupted = True
             client.cancel(list(futures))
             for c in todo:
+                if c["id"] not in results:  # a case finished on disk but not yet collected is done, not cut off
+                    done = _done(c, cases_dir)
+                    if done is not None:
+                        results[c["id"]] = done
                 results.setdefault(c["id"], {"status": "interrupted", "case_id": c["id"], "values": c["values"],
                                              "reason": "interrupted by the user before the case finished"})
     finally:
@@ -294,7 +298,26 @@ def _execute(todo, cases_dir, workers, scheduler, progress):
         client.close()
         if cluster is not None:
             cluster.close()
+    if interrupted:
+        _mark_interrupted(results, cases_dir)
     return results, interrupted
+
+
+def _mark_interrupted(results, cases_dir):
+    """A case cut off by Ctrl-C may still have written a summary while the workers were shutting down (a
+    failure such as "ConnectionPool is closed"): on disk too it is interrupted, and runs again on resume."""
+    from .results import _atomic_write
+
+    for case_id, summary in results.items():
+        if summary.get("status") != "interrupted":
+            continue
+        folder = Path(cases_dir) / case_id
+        try:
+            on_disk = json.loads((folder / "summary.json").read_text()).get("status")
+        except (OSError, ValueError):
+            continue
+        if on_disk != "ok":
+            _atomic_write(folder / "summary.json", lambda p: p.write_text(json.dumps(summary, indent=2) + "\n"))
 
 
 def _case_progress(total, enabled):

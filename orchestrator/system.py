@@ -35,7 +35,7 @@ RECORDED = {
     "controller": ("theta",),
     "wing": ("heave_force", "pitch_moment", "thrust", "lift", "drag", "angle_of_attack", "inflow_angle",
              "pivot_torque", "actuator_power", "wing_vertical_velocity", "wing_vertical_displacement",
-             "incident_vertical_velocity", "stalled"),
+             "incident_vertical_velocity", "incident_wave_elevation", "stalled"),
     "prescribed_motion": ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration",
                           "pitch_acceleration", "theta"),
 }

@@ -154,7 +154,8 @@ def test_ctrl_c_during_a_sweep_marks_the_unfinished_cases_interrupted_and_resume
                              "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=dict(os.environ))
     deadline = time.time() + 240
-    while not list((tmp_path / "out" / "cases").glob("*/summary.json")) and time.time() < deadline:
+    # case.json is the last file a finished case writes (summary.json comes before it)
+    while not list((tmp_path / "out" / "cases").glob("*/case.json")) and time.time() < deadline:
         time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
