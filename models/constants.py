@@ -15,6 +15,7 @@ GRAVITY = 9.81  # m/s^2, the value Capytaine uses by default
 RHO_SEA_WATER = 1025.0  # kg/m^3
 RHO_FRESH_WATER = 1000.0  # kg/m^3
 KINEMATIC_VISCOSITY_SEA_WATER = 1.19e-6  # m^2/s at 15 degC (ITTC 7.5-02-01-03)
+KINEMATIC_VISCOSITY_FRESH_WATER = 1.0034e-6  # m^2/s at 20 degC (ITTC 7.5-02-01-03), a towing tank
 KNOT = 1852.0 / 3600.0  # m/s
 KILOPOND = 9.80665  # N per kp (the paper quotes thrust in kp)
 

@@ -10,6 +10,12 @@ linear range, moves the stall of the finite wing to a larger geometric
 angle instead of lowering C_L,max.  A correction factor chi (default 1)
 multiplies C_L.  The static curve adds the induced drag C_L^2/(pi AR).
 
+Section data at the wing's Reynolds number (``reynolds``): NeuralFoil's
+NACA 0012 polars (tabulated once over Re 1e4..1e7, 0..25 deg, by
+:mod:`neuralfoil_table`) interpolated linearly in log Re, joined to Sheldahl
+& Klimas' separated-flow values from 30 deg on.  Without a Reynolds number
+the measured composite (Ladson Re 6e6 + Sheldahl) is used, as before.
+
 numpy only: embedded in the Wing FMU (the airfoil tables travel with it).
 """
 
@@ -24,8 +30,11 @@ import numpy as np
 AIRFOIL_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "airfoils")
 LADSON = "naca0012_ladson1988_Re6e6_80grit.csv"
 SHELDAHL = "naca0012_sheldahl_klimas_Re360k.csv"
+NEURALFOIL = "naca0012_neuralfoil_polars.csv"
 
-LIFT_MODELS = ("linear", "naca0012_static")
+LIFT_MODELS = ("linear", "naca0012_static", "naca0012_dynamic_stall")
+#: the range of the NeuralFoil table
+REYNOLDS_RANGE = (1e4, 1e7)
 
 
 def _read_table(path):
@@ -54,6 +63,62 @@ def naca0012_static_table(airfoil_dir=AIRFOIL_DIR):
             np.concatenate([cd1, cd2[keep2]]))
 
 
+def _read_neuralfoil(airfoil_dir=AIRFOIL_DIR):
+    rows = [ln for ln in open(os.path.join(airfoil_dir, NEURALFOIL)).read().splitlines()
+            if ln.strip() and not ln.startswith("#")]
+    data = np.array([[float(v) for v in r.split(",")] for r in rows[1:]])
+    reynolds = np.unique(data[:, 0])
+    alpha = data[data[:, 0] == reynolds[0], 1]
+    cl = np.array([data[data[:, 0] == re, 2] for re in reynolds])
+    cd = np.array([data[data[:, 0] == re, 3] for re in reynolds])
+    return reynolds, alpha, cl, cd
+
+
+def neuralfoil_polar(reynolds, airfoil_dir=AIRFOIL_DIR):
+    """NeuralFoil's NACA 0012 polar at ``reynolds``: (alpha_deg, C_l, C_d) over 0..25 deg,
+    linear in log Re between the tabulated Reynolds numbers."""
+    lo, hi = REYNOLDS_RANGE
+    if not (math.isfinite(reynolds) and lo <= reynolds <= hi):
+        raise ValueError(f"reynolds = {reynolds!r}: expected {lo:g} to {hi:g} (the range of the section data)")
+    res, alpha, cl, cd = _read_neuralfoil(airfoil_dir)
+    x = np.log(res)
+    j = int(min(max(np.searchsorted(x, math.log(reynolds)) - 1, 0), len(x) - 2))
+    w = (math.log(reynolds) - x[j]) / (x[j + 1] - x[j])
+    return alpha, (1 - w) * cl[j] + w * cl[j + 1], (1 - w) * cd[j] + w * cd[j + 1]
+
+
+def naca0012_section_table(reynolds=None, airfoil_dir=AIRFOIL_DIR):
+    """NACA 0012 section curve over 0..180 deg at a Reynolds number: (alpha_deg, C_l, C_d).
+
+    reynolds None: the measured composite (:func:`naca0012_static_table`).  Otherwise NeuralFoil at that
+    Re up to 25 deg, Sheldahl & Klimas from 30 deg (fully separated, flat-plate-like, weakly
+    Re-dependent; NeuralFoil's confidence is zero there), linear in between.
+    """
+    if reynolds is None:
+        return naca0012_static_table(airfoil_dir)
+    a1, cl1, cd1 = neuralfoil_polar(reynolds, airfoil_dir)
+    a2, cl2, cd2 = _read_table(os.path.join(airfoil_dir, SHELDAHL))
+    keep = a2 >= 30.0
+    return np.concatenate([a1, a2[keep]]), np.concatenate([cl1, cl2[keep]]), np.concatenate([cd1, cd2[keep]])
+
+
+def first_stall_index(cl, drop=0.1):
+    """Index of the section's static stall: the first C_l maximum after which C_l falls by ``drop`` of it,
+    among maxima of at least half the curve's largest C_l (so that the small-angle wiggles of the
+    low-Re curve, a laminar separation bubble, do not count); the last point when it never stalls so."""
+    floor = 0.5 * max(cl)
+    best = None
+    for i, c in enumerate(cl):
+        if best is None:
+            if c >= floor:
+                best = i
+        elif c > cl[best]:
+            best = i
+        elif c < (1 - drop) * cl[best]:
+            return best
+    return len(cl) - 1
+
+
 class LiftCurve:
     """C_L(alpha) and C_D(alpha) of the finite wing.
 
@@ -63,7 +128,7 @@ class LiftCurve:
     finite wing's C_L maximum.
     """
 
-    def __init__(self, model="linear", aspect_ratio=8.0, chi=1.0, airfoil_dir=AIRFOIL_DIR):
+    def __init__(self, model="linear", aspect_ratio=8.0, chi=1.0, airfoil_dir=AIRFOIL_DIR, reynolds=None):
         if model not in LIFT_MODELS:
             raise ValueError(f"lift_model = {model!r}: expected one of {', '.join(LIFT_MODELS)}")
         if not (aspect_ratio > 0 and math.isfinite(aspect_ratio)):
@@ -74,13 +139,17 @@ class LiftCurve:
         self.aspect_ratio = float(aspect_ratio)
         self.chi = float(chi)
         self.span_factor = self.aspect_ratio / (self.aspect_ratio + 2.0)
-        if model == "naca0012_static":
-            a, cl, cd = naca0012_static_table(airfoil_dir)
+        self.reynolds = None if reynolds is None else float(reynolds)
+        if model != "linear":
+            a, cl, cd = naca0012_section_table(self.reynolds, airfoil_dir)
             self._alpha = np.radians(a)
             self._cl, self._cd = cl, cd
             # the same table as float lists, for the per-step scalar path
             self._alpha_list, self._cl_list, self._cd_list = self._alpha.tolist(), cl.tolist(), cd.tolist()
-            self.stall_angle = float(self._alpha[np.argmax(cl[a < 30])]) / self.span_factor
+            i = np.argmax(cl[a < 30]) if self.reynolds is None else first_stall_index(cl[a <= 25])
+            #: the section's static stall angle [rad]
+            self.section_stall_angle = float(self._alpha[i])
+            self.stall_angle = self.section_stall_angle / self.span_factor
         else:
             self.stall_angle = math.inf
 
@@ -89,7 +158,17 @@ class LiftCurve:
         """dC_L/dalpha at zero angle [1/rad] (for the linearised wing)."""
         if self.model == "linear":
             return self.chi * 2 * math.pi * self.span_factor
-        return self.chi * self.span_factor * float((self._cl[2] - self._cl[0]) / (self._alpha[2] - self._alpha[0]))
+        if self.reynolds is None:
+            return self.chi * self.span_factor * float((self._cl[2] - self._cl[0]) / (self._alpha[2] - self._alpha[0]))
+        return self.chi * self.span_factor * self.section_slope
+
+    @property
+    def section_slope(self):
+        """dC_l/dalpha of the section [1/rad]: least squares through the origin over 0..4 deg (the table's
+        first points are too close together to difference at low Re, where C_l(alpha) is not smooth)."""
+        m = self._alpha <= math.radians(4.0) + 1e-9
+        a, cl = self._alpha[m], self._cl[m]
+        return float(np.dot(a, cl) / np.dot(a, a))
 
     def _section(self, alpha_eff):
         # wrap to (-pi, pi], use symmetry: C_l odd, C_d even
@@ -118,15 +197,18 @@ class LiftCurve:
         if isinstance(alpha, float):  # the per-step path: plain floats
             if self.model == "linear":
                 return self.chi * 2 * math.pi * self.span_factor * alpha, 0.0
-            cl, cd = self._section_scalar(alpha * self.span_factor)
-            cl = self.chi * cl
-            return cl, cd + cl * cl / (math.pi * self.aspect_ratio)
+            return self.finite_wing(*self._section_scalar(alpha * self.span_factor))
         if self.model == "linear":
             cl = self.chi * 2 * math.pi * self.span_factor * np.asarray(alpha, dtype=float)
             return cl, np.zeros_like(cl)
         cl, cd = self._section(np.asarray(alpha, dtype=float) * self.span_factor)
         cl = self.chi * cl
         return cl, cd + cl**2 / (math.pi * self.aspect_ratio)
+
+    def finite_wing(self, cl_section, cd_section):
+        """(C_L, C_D) of the wing from the section's (floats): chi C_l, and C_d plus the induced drag."""
+        cl = self.chi * cl_section
+        return cl, cd_section + cl * cl / (math.pi * self.aspect_ratio)
 
     def stalled(self, alpha):
         if isinstance(alpha, float):

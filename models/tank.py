@@ -6,7 +6,8 @@ speed U.  The angle of attack is alpha(t) = theta(t) - atan(h'(t)/U); theta0
 is set so that max |alpha| over the cycle equals alpha_max.  Strouhal number
 St = 2 f h0 / U.  Mean thrust coefficient C_T = T / (1/2 rho U^2 S), input
 power P = -(F_z h' + M_pivot theta') (the heave and pitch actuators work
-against the hydrodynamic force and moment), efficiency eta = T U / P.
+against the hydrodynamic force and moment), efficiency eta = T U / P, as a
+tank measures it from the heave force and pitch torque on the carriage.
 
 numpy only (the prescribed motion is embedded in the PrescribedMotion FMU).
 """
@@ -17,6 +18,7 @@ import math
 
 import numpy as np
 
+from .constants import KINEMATIC_VISCOSITY_FRESH_WATER, RHO_FRESH_WATER
 from .wing import FlappingWing, WingGeometry, WingKinematics
 
 
@@ -37,40 +39,77 @@ class HarmonicMotion:
                 "theta_acceleration": -self.theta0 * w * w * sp}
 
 
-def pitch_amplitude_for_alpha_max(h0, omega, speed, alpha_max, psi, n=721):
-    """theta0 such that max over the cycle of |theta(t) - atan(h'(t)/U)| = alpha_max (bisection)."""
+class AlphaMaxUnreachable(ValueError):
+    """No pitch amplitude gives the asked peak angle of attack (the heave-induced angle is too curved)."""
+
+
+def _alpha_peak(h0, omega, speed, psi, n=721):
+    """peak(theta0): max over the cycle of |theta0 sin(w t + psi) - atan(h'(t)/U)|, for arrays of theta0."""
     t = np.linspace(0, 2 * math.pi / omega, n)
     heave_angle = np.arctan(h0 * omega * np.cos(omega * t) / speed)
+    pitch = np.sin(omega * t + psi)
+    return lambda theta0: np.max(np.abs(np.multiply.outer(np.atleast_1d(theta0), pitch) - heave_angle), axis=-1)
 
-    def peak(theta0):
-        return np.max(np.abs(theta0 * np.sin(omega * t + psi) - heave_angle))
 
-    lo, hi = 0.0, math.pi / 2
-    if peak(lo) <= alpha_max:
-        return 0.0  # the heave alone stays below alpha_max
+def pitch_amplitude_for_alpha_max(h0, omega, speed, alpha_max, psi, n=721):
+    """theta0 such that max over the cycle of |theta(t) - atan(h'(t)/U)| = alpha_max.
+
+    The peak angle is not monotonic in theta0: from theta0 = 0 (the heave-induced angle beta alone)
+    it falls while the pitch feathers the foil into the inflow, then rises again as the pitch
+    over-feathers it (the angle reversed: the foil then takes energy out of the flow, C_T < 0).
+    The root taken is the first crossing from theta0 = 0: on the falling branch when beta > alpha_max;
+    when beta < alpha_max the pitch must add to the heave angle and theta0 < 0 (the crossing on the
+    negative side).  Raises :class:`AlphaMaxUnreachable` when no theta0 in [-90, 90] deg gives alpha_max.
+    """
+    peak = _alpha_peak(h0, omega, speed, psi, n)
+    side = 1.0 if peak(0.0)[0] > alpha_max else -1.0
+    grid = side * np.linspace(0.0, math.pi / 2, 361)
+    excess = peak(grid) - alpha_max
+    cross = np.nonzero(np.sign(excess[1:]) != np.sign(excess[:-1]))[0]
+    if excess[0] == 0.0:
+        return 0.0
+    if cross.size == 0:
+        best = float(np.min(np.abs(peak(np.linspace(-math.pi / 2, math.pi / 2, 721)) - alpha_max))) + alpha_max
+        raise AlphaMaxUnreachable(f"alpha_max = {math.degrees(alpha_max):.4g} deg cannot be met: the peak angle of "
+                                  f"attack is at best {math.degrees(best):.4g} deg at this heave and phase")
+    lo, hi = float(grid[cross[0]]), float(grid[cross[0] + 1])
+    f_lo = excess[cross[0]]
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if peak(mid) > alpha_max else (lo, mid)
+        f_mid = peak(mid)[0] - alpha_max
+        if np.sign(f_mid) == np.sign(f_lo):
+            lo, f_lo = mid, f_mid
+        else:
+            hi = mid
     return 0.5 * (lo + hi)
 
 
 def tank_test(strouhal, h0_over_chord=0.75, alpha_max=math.radians(15.0), psi=math.radians(90.0),
               geometry=WingGeometry(), speed=1.0, lift_model="naca0012_static", unsteady=True, chi=1.0,
-              cycles=8, steps_per_cycle=400, rho=1025.0):
-    """Mean C_T and efficiency of the wing in the towing tank at one Strouhal number."""
+              cycles=8, steps_per_cycle=400, rho=RHO_FRESH_WATER, reynolds=None,
+              kinematic_viscosity=KINEMATIC_VISCOSITY_FRESH_WATER):
+    """Mean C_T, C_P and efficiency of the wing in the towing tank at one Strouhal number.
+
+    C_T = T/(1/2 rho U^2 S), C_P = P/(1/2 rho U^3 S) with P the mean of -(F_z h' + M_pivot theta'),
+    eta = T U / P.  The section data are taken at ``reynolds`` (default U c_mac / nu, fresh water).
+    Neglected: the wing's inertia (the actuators' inertial power averages to zero over a cycle) and
+    viscous damping of the pitch and heave bearings.  Raises :class:`AlphaMaxUnreachable`.
+    """
     chord = geometry.mean_aerodynamic_chord
     h0 = h0_over_chord * chord
     omega = math.pi * strouhal * speed / h0  # St = 2 f h0 / U
     theta0 = pitch_amplitude_for_alpha_max(h0, omega, speed, alpha_max, psi)
     motion = HarmonicMotion(h0, omega, theta0, psi)
     wing = FlappingWing(geometry, x_position=0.0, depth=10.0 * chord, speed=speed, rotation_centre=(0.0, 0.0),
-                        lift_model=lift_model, chi=chi, unsteady=unsteady, include_thrust_moment=False, rho=rho)
+                        lift_model=lift_model, chi=chi, unsteady=unsteady, include_thrust_moment=False, rho=rho,
+                        reynolds=reynolds, kinematic_viscosity=kinematic_viscosity)
     period = 2 * math.pi / omega
     dt = period / steps_per_cycle
     n = cycles * steps_per_cycle
     thrust = np.empty(n)
     power = np.empty(n)
     alpha = np.empty(n)
+    stalled = np.empty(n)
     for i in range(n):
         t = (i + 1) * dt
         m = motion.at(t)
@@ -81,15 +120,17 @@ def tank_test(strouhal, h0_over_chord=0.75, alpha_max=math.radians(15.0), psi=ma
         thrust[i] = f["thrust"]
         power[i] = -(f["heave_force"] * m["heave_velocity"] + f["pivot_torque"] * m["theta_rate"])
         alpha[i] = f["angle_of_attack"]
+        stalled[i] = f["stalled"]
     last = slice(n - (cycles // 2) * steps_per_cycle, n)  # whole cycles after the start-up transient
     q = 0.5 * rho * speed**2 * geometry.area
     mean_t, mean_p = float(thrust[last].mean()), float(power[last].mean())
     return {"strouhal": strouhal, "h0_over_chord": h0_over_chord, "alpha_max_deg": math.degrees(alpha_max),
             "psi_deg": math.degrees(psi), "theta0_deg": math.degrees(theta0),
-            "reduced_frequency": omega * chord / (2 * speed),
+            "reduced_frequency": omega * chord / (2 * speed), "reynolds": wing.reynolds,
             "thrust_coefficient": mean_t / q, "power_coefficient": mean_p / (q * speed),
             "efficiency": mean_t * speed / mean_p if mean_p > 0 else float("nan"),
-            "alpha_peak_deg": float(np.degrees(np.max(np.abs(alpha[last]))))}
+            "alpha_peak_deg": float(np.degrees(np.max(np.abs(alpha[last])))),
+            "stall_fraction": float(np.mean(stalled[last] > 0.5))}
 
 
 def plunge_lift_phasor(wing: FlappingWing, reduced_frequency, heave_angle=1e-3, periods=6, steps_per_period=400):

@@ -32,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constants import RHO_SEA_WATER
+from .constants import KINEMATIC_VISCOSITY_SEA_WATER, RHO_SEA_WATER
+from .dynamic_stall import LeishmanBeddoes
 from .lift_curves import LiftCurve
 
 #: Wagner function phi(s) = 1 - sum A_i exp(-b_i s), s = U t / (c/2): four terms fitted to Theodorsen's
@@ -107,13 +108,15 @@ class WingKinematics:
 class FlappingWing:
     """A wing at (x_w, -depth) under a hull pitching about (x_r, z_r), at forward speed U.
 
-    lift_model: 'linear' or 'naca0012_static' (:mod:`lift_curves`); unsteady: Wagner lift
-    states and added-mass lift.
+    lift_model: 'linear', 'naca0012_static' or 'naca0012_dynamic_stall' (:mod:`lift_curves`,
+    :mod:`dynamic_stall`); unsteady: Wagner lift states and added-mass lift.  The NACA 0012
+    section data are taken at ``reynolds``, by default U c_mac / nu.
     """
 
     def __init__(self, geometry=WingGeometry(), x_position=15.0, depth=7.0, speed=5.453111,
                  rotation_centre=(0.0, 0.0), lift_model="linear", chi=1.0, unsteady=False,
-                 include_thrust_moment=True, rho=RHO_SEA_WATER):
+                 include_thrust_moment=True, rho=RHO_SEA_WATER, reynolds=None,
+                 kinematic_viscosity=KINEMATIC_VISCOSITY_SEA_WATER):
         if not (speed > 0 and math.isfinite(speed)):
             raise ValueError(f"speed = {speed!r}: the wing needs a forward speed > 0 m/s")
         if not (depth > 0):
@@ -123,7 +126,15 @@ class FlappingWing:
         self.depth = float(depth)
         self.speed = float(speed)
         self.x_r, self.z_r = (float(v) for v in rotation_centre)
-        self.lift_curve = LiftCurve(lift_model, geometry.aspect_ratio, chi)
+        if reynolds is None:
+            if not (kinematic_viscosity > 0):
+                raise ValueError(f"kinematic_viscosity = {kinematic_viscosity!r}: expected > 0 m^2/s")
+            reynolds = self.speed * geometry.mean_aerodynamic_chord / kinematic_viscosity
+        #: Reynolds number of the section data (U c_mac / nu unless given)
+        self.reynolds = float(reynolds)
+        self.lift_curve = LiftCurve(lift_model, geometry.aspect_ratio, chi,
+                                    reynolds=None if lift_model == "linear" else self.reynolds)
+        self.dynamic_stall = LeishmanBeddoes(self.lift_curve) if lift_model == "naca0012_dynamic_stall" else None
         self.unsteady = bool(unsteady)
         self.include_thrust_moment = bool(include_thrust_moment)
         self.rho = float(rho)
@@ -179,13 +190,15 @@ class FlappingWing:
     def advance_unsteady(self, k: WingKinematics, dt):
         """Advance the Wagner states over dt with the 3/4-chord angle held at its value for k (exact for a
         held input: each state relaxes as exp(-b_i U dt / (c/2)))."""
-        if not self.unsteady:
-            return
-        if dt != self._decay_dt:
-            self._decay_dt, self._decay = dt, [math.exp(-r * dt) for r in self._wagner_rates]
-        a34 = self._three_quarter_chord_angle(k)
-        self.wagner_state = [d * x + (1.0 - d) * g * a34
-                             for d, x, g in zip(self._decay, self.wagner_state, self._wagner_gain)]
+        if self.unsteady:
+            if dt != self._decay_dt:
+                self._decay_dt, self._decay = dt, [math.exp(-r * dt) for r in self._wagner_rates]
+            a34 = self._three_quarter_chord_angle(k)
+            self.wagner_state = [d * x + (1.0 - d) * g * a34
+                                 for d, x, g in zip(self._decay, self.wagner_state, self._wagner_gain)]
+        if self.dynamic_stall is not None:  # its lags run on the circulatory angle the states give
+            self.dynamic_stall.advance(self.effective_angle(k) * self.lift_curve.span_factor,
+                                       self.speed * dt / self._semichord)
 
     # --- forces -------------------------------------------------------------
     def forces(self, k: WingKinematics):
@@ -199,7 +212,11 @@ class FlappingWing:
         alpha_lift = self.effective_angle(k, alpha) if self.unsteady else alpha
         geometry, curve = self.geometry, self.lift_curve
         q = 0.5 * self.rho * (U * U + vrel * vrel) * self._area
-        cl, cd = curve.coefficients(alpha_lift)
+        if self.dynamic_stall is None:
+            cl, cd = curve.coefficients(alpha_lift)
+        else:  # section loads with the dynamic-stall states, C_m about the quarter chord
+            cl, cd, cm, stalled = self.dynamic_stall.coefficients(alpha_lift * curve.span_factor)
+            cl, cd = curve.finite_wing(cl, cd)
         lift, drag = q * float(cl), q * float(cd)  # cl, cd are floats on the per-step path
         noncirculatory_moment = 0.0
         if self.unsteady:
@@ -219,8 +236,13 @@ class FlappingWing:
         m5 = -arm * fz + ((self.z_mean + displacement - self.z_r) * thrust if self.include_thrust_moment else 0.0)
         # hydrodynamic moment about the pivot, nose up +: normal force at the centre of pressure
         normal = lift * math.cos(alpha) + drag * math.sin(alpha)
-        x_cp = 0.25 if abs(alpha) <= curve.stall_angle else 0.25 + 0.25 * min(1.0, abs(math.sin(alpha)))
-        pivot_torque = normal * (geometry.pivot_fraction - x_cp) * self._mean_chord + noncirculatory_moment
+        if self.dynamic_stall is None:
+            x_cp = 0.25 if abs(alpha) <= curve.stall_angle else 0.25 + 0.25 * min(1.0, abs(math.sin(alpha)))
+            pivot_torque = normal * (geometry.pivot_fraction - x_cp) * self._mean_chord + noncirculatory_moment
+            stalled = curve.stalled(alpha_lift)
+        else:
+            pivot_torque = ((normal * (geometry.pivot_fraction - 0.25) + q * curve.chi * cm) * self._mean_chord
+                            + noncirculatory_moment)
         # the actuator holds the wing against the hydrodynamic moment (wing inertia neglected)
         actuator_power = -pivot_torque * k.theta_rate
         return {
@@ -228,7 +250,7 @@ class FlappingWing:
             "angle_of_attack": alpha, "effective_angle_of_attack": alpha_lift, "inflow_angle": phi,
             "pivot_torque": pivot_torque, "actuator_power": actuator_power,
             "wing_vertical_velocity": zdot, "wing_vertical_displacement": displacement,
-            "stalled": 1.0 if curve.stalled(alpha_lift) else 0.0,
+            "stalled": 1.0 if stalled else 0.0,
         }
 
     # --- linearisation (the frequency-domain reference) ---------------------
