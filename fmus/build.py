@@ -42,14 +42,18 @@ class UnitSpec:
 
 UNITS = {
     "hull": UnitSpec("hull", "hull_slave.py", "Hull", ("constants.py", "waves.py", "hull_time_domain.py"), False),
-    "wing": UnitSpec("wing", "wing_slave.py", "Wing", ("constants.py", "waves.py", "lift_curves.py", "wing.py"), True),
+    "wing": UnitSpec("wing", "wing_slave.py", "Wing", ("constants.py", "waves.py", "lift_curves.py", "dynamic_stall.py",
+                                                       "wing.py"), True),
     "controller": UnitSpec("controller", "controller_slave.py", "PitchController", ("controllers.py",), True),
     "prescribed_motion": UnitSpec("prescribed_motion", "prescribed_motion_slave.py", "PrescribedMotion",
-                                  ("constants.py", "lift_curves.py", "wing.py", "tank.py"), False),
+                                  ("constants.py", "lift_curves.py", "dynamic_stall.py", "wing.py", "tank.py"),
+                                  False),
 }
 #: data files the embedded models read, relative to models/
 DATA_FILES = {"lift_curves.py": ("data/airfoils/naca0012_ladson1988_Re6e6_80grit.csv",
-                                 "data/airfoils/naca0012_sheldahl_klimas_Re360k.csv")}
+                                 "data/airfoils/naca0012_sheldahl_klimas_Re360k.csv",
+                                 "data/airfoils/naca0012_neuralfoil_polars.csv"),
+              "dynamic_stall.py": ("data/airfoils/naca0012_leishman_beddoes_params.csv",)}
 
 
 def source_hash(spec: UnitSpec, models_dir=MODELS_DIR, fmus_dir=FMUS_DIR) -> str:

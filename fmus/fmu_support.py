@@ -20,7 +20,7 @@ UNITS = {
     "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1}, "rad/s": {"rad": 1, "s": -1},
     "m/s2": {"m": 1, "s": -2}, "rad/s2": {"rad": 1, "s": -2}, "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3}, "1": {}, "m2": {"m": 2},
-    "kg/m3": {"kg": 1, "m": -3}, "rad/m": {"rad": 1, "m": -1}, "rad.s/m": {"rad": 1, "s": 1, "m": -1},
+    "kg/m3": {"kg": 1, "m": -3}, "m2/s": {"m": 2, "s": -1}, "rad/m": {"rad": 1, "m": -1}, "rad.s/m": {"rad": 1, "s": 1, "m": -1},
 }
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,

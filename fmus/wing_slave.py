@@ -7,9 +7,9 @@ for t + dt.  The build replaces ``_flapfoil_embedded`` by a content-hashed name.
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
-from _flapfoil_embedded import fmu_support, waves, wing
+from _flapfoil_embedded import fmu_support, lift_curves, waves, wing
 
-LIFT_MODELS = {0: "linear", 1: "naca0012_static"}
+LIFT_MODELS = dict(enumerate(lift_curves.LIFT_MODELS))  # the lift_model codes
 
 OUTPUTS = (("heave_force", "vertical force of the wing on the hull, +z up", "N"),
            ("pitch_moment", "pitch moment of the wing about the hull's rotation centre, bow down +", "N.m"),
@@ -47,7 +47,10 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
         d("depth", "parameter", "mean depth of the pivot below the calm waterline", "m", 7.0)
         d("rotation_centre_x", "parameter", "hull rotation centre x from midship", "m", -0.264214)
         d("rotation_centre_z", "parameter", "hull rotation centre z from the waterline", "m", -1.0)
-        d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall", start=0, kind="integer")
+        d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall, "
+          "2 NACA 0012 with Leishman-Beddoes dynamic stall", start=0, kind="integer")
+        d("reynolds", "parameter", "Reynolds number of the NACA 0012 section data; 0: U c_mac / nu", "1", 0.0)
+        d("kinematic_viscosity", "parameter", "nu of the water, for the Reynolds number", "m2/s", 1.19e-6)
         d("unsteady", "parameter", "1: Wagner lift states and added-mass lift", start=0, kind="integer")
         d("chi", "parameter", "lift correction factor", "1", 1.0)
         d("include_thrust_moment", "parameter", "1: pitch moment includes (z_w - z_r) x thrust", start=1,
@@ -73,13 +76,15 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
         try:
             model = LIFT_MODELS.get(int(self.lift_model))
             if model is None:
-                raise ValueError(f"lift_model = {self.lift_model}: expected 0 (linear) or 1 (naca0012_static)")
+                raise ValueError(f"lift_model = {self.lift_model}: expected 0 (linear), 1 (naca0012_static) or "
+                                 "2 (naca0012_dynamic_stall)")
             geometry = wing.WingGeometry(self.span, self.root_chord, self.tip_chord, self.sweep_le_deg,
                                          self.pivot_fraction)
             self._wing = wing.FlappingWing(geometry, self.x_position, self.depth, self.speed,
                                            (self.rotation_centre_x, self.rotation_centre_z), model, self.chi,
                                            bool(self.unsteady), bool(self.include_thrust_moment),
-                                           self.water_density)
+                                           self.water_density, float(self.reynolds) or None,
+                                           self.kinematic_viscosity)
             self._probe = self.sea_components(waves).probe(self._wing.x_position, -self._wing.depth, self._wing.speed)
             self._theta_prev = float(self.theta)
             self._theta_rate_prev = 0.0
@@ -113,12 +118,16 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
     def internal_state(self):
         if self._wing is None:
             return {}
-        return {"wagner": list(self._wing.wagner_state), "theta_prev": self._theta_prev,
+        ds = self._wing.dynamic_stall
+        return {"wagner": list(self._wing.wagner_state), "dynamic_stall": ds.state if ds else [],
+                "theta_prev": self._theta_prev,
                 "theta_rate_prev": self._theta_rate_prev, "t": self._time, "waves": self._probe.snapshot()}
 
     def restore_internal_state(self, internal):
         if internal and self._wing is not None:
             self._wing.wagner_state = [float(v) for v in internal["wagner"]]
+            if self._wing.dynamic_stall is not None:
+                self._wing.dynamic_stall.state = internal["dynamic_stall"]
             self._theta_prev = float(internal["theta_prev"])
             self._theta_rate_prev = float(internal["theta_rate_prev"])
             self._time = float(internal["t"])

@@ -114,9 +114,18 @@ class LeishmanBeddoes:
         return _interp(self._alpha, self._f, abs(alpha))
 
     def _static(self, alpha):
+        """(C_N, C_C, f) of the static data at alpha: one table search for the three."""
         mag = abs(alpha)
-        cn = _interp(self._alpha, self._cn, mag)
-        return (cn if alpha >= 0 else -cn), _interp(self._alpha, self._cc, mag), _interp(self._alpha, self._f, mag)
+        xs = self._alpha
+        if mag >= xs[-1]:
+            cn, cc, f = self._cn[-1], self._cc[-1], self._f[-1]
+        else:
+            j = min(max(bisect.bisect_right(xs, mag) - 1, 0), len(xs) - 2)
+            w = (mag - xs[j]) / (xs[j + 1] - xs[j])
+            cn = self._cn[j] + (self._cn[j + 1] - self._cn[j]) * w
+            cc = self._cc[j] + (self._cc[j + 1] - self._cc[j]) * w
+            f = self._f[j] + (self._f[j + 1] - self._f[j]) * w
+        return (cn if alpha >= 0 else -cn), cc, f
 
     # --- states -------------------------------------------------------------------
     def reset(self):
@@ -173,8 +182,10 @@ class LeishmanBeddoes:
         cn_st, cc_st, f_st = self._static(alpha_e)
         f2 = self.f2
         slope_a = self.normal_slope * alpha_e
-        cn_f = cn_st + slope_a * (_kirchhoff(f2) - _kirchhoff(f_st))
-        cc = cc_st + RECOVERY_FACTOR * slope_a * alpha_e * (math.sqrt(f2) - math.sqrt(f_st))
+        r2, r_st = math.sqrt(f2), math.sqrt(f_st)
+        # Kirchhoff: C_N = C_N_alpha alpha ((1 + sqrt f)/2)^2; the change from f(alpha_e) to f''
+        cn_f = cn_st + slope_a * 0.25 * (r2 - r_st) * (2.0 + r2 + r_st)
+        cc = cc_st + RECOVERY_FACTOR * slope_a * alpha_e * (r2 - r_st)
         cn = cn_f + self.cn_vortex
         s, c = math.sin(alpha_e), math.cos(alpha_e)
         cl = cn * c + cc * s

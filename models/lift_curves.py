@@ -32,6 +32,7 @@ LADSON = "naca0012_ladson1988_Re6e6_80grit.csv"
 SHELDAHL = "naca0012_sheldahl_klimas_Re360k.csv"
 NEURALFOIL = "naca0012_neuralfoil_polars.csv"
 
+#: the lift models; the index is the Wing FMU's lift_model code
 LIFT_MODELS = ("linear", "naca0012_static", "naca0012_dynamic_stall")
 #: the range of the NeuralFoil table
 REYNOLDS_RANGE = (1e4, 1e7)

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from .constants import KINEMATIC_VISCOSITY_FRESH_WATER, RHO_FRESH_WATER
-from .wing import FlappingWing, WingGeometry, WingKinematics
+from .wing import WAGNER_B, FlappingWing, WingGeometry, WingKinematics
 
 
 class HarmonicMotion:
@@ -105,6 +105,10 @@ def tank_test(strouhal, h0_over_chord=0.75, alpha_max=math.radians(15.0), psi=ma
                         reynolds=reynolds, kinematic_viscosity=kinematic_viscosity)
     period = 2 * math.pi / omega
     dt = period / steps_per_cycle
+    # average over the last cycles//2 cycles, after the slowest Wagner state has settled (three of its time
+    # constants) or cycles - cycles//2 cycles, whichever is longer: at low St a few cycles are not enough
+    settle = 3.0 / min(WAGNER_B) * 0.5 * chord / speed if unsteady else 0.0
+    cycles = max(cycles, cycles // 2 + math.ceil(settle / period))
     n = cycles * steps_per_cycle
     thrust = np.empty(n)
     power = np.empty(n)
@@ -140,8 +144,6 @@ def plunge_lift_phasor(wing: FlappingWing, reduced_frequency, heave_angle=1e-3, 
     ``heave_angle``.  Returns (Lhat, h0, w) with L(t) = Im(Lhat e^{iwt}) after the Wagner
     transient has died out (the slowest state's time constant, three times over).
     """
-    from .wing import WAGNER_B
-
     b = 0.5 * wing.geometry.mean_aerodynamic_chord
     omega = reduced_frequency * wing.speed / b
     h0 = heave_angle * wing.speed / omega

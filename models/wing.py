@@ -197,8 +197,9 @@ class FlappingWing:
             self.wagner_state = [d * x + (1.0 - d) * g * a34
                                  for d, x, g in zip(self._decay, self.wagner_state, self._wagner_gain)]
         if self.dynamic_stall is not None:  # its lags run on the circulatory angle the states give
-            self.dynamic_stall.advance(self.effective_angle(k) * self.lift_curve.span_factor,
-                                       self.speed * dt / self._semichord)
+            alpha_e = (self._wagner_direct * a34 + sum(self.wagner_state) if self.unsteady
+                       else self.quasi_steady_angle_of_attack(k))
+            self.dynamic_stall.advance(alpha_e * self.lift_curve.span_factor, self.speed * dt / self._semichord)
 
     # --- forces -------------------------------------------------------------
     def forces(self, k: WingKinematics):

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from flapfoil.models.lift_curves import LIFT_MODELS
+
 
 class UserError(Exception):
     """An error in what the user asked for: printed without a traceback, exit status 2."""
@@ -255,33 +257,81 @@ def _strouhal_list(text):
         raise UserError(f"--st = {text!r}: expected START:STOP:N or comma-separated numbers") from None
 
 
+#: the tank rows' keys: the names a tank engineer reads (JSON, CSV) <- tank_test's keys
+TANK_KEYS = (("St", "strouhal"), ("k", "reduced_frequency"), ("Re", "reynolds"), ("theta0_deg", "theta0_deg"),
+             ("alpha_max_reached_deg", "alpha_peak_deg"), ("CT", "thrust_coefficient"),
+             ("CP", "power_coefficient"), ("eta", "efficiency"), ("stall_fraction", "stall_fraction"))
+
+
+def _tank_foil(args):
+    """(WingGeometry, text) of the foil the tank runs: a rectangular foil, or the paper's wing."""
+    from flapfoil.models.wing import WingGeometry
+
+    if (args.chord is None) != (args.span is None):
+        raise UserError("--chord and --span: give both (a rectangular foil) or neither (the paper's wing)")
+    if args.chord is None:
+        g = WingGeometry(pivot_fraction=args.pivot)
+        return g, (f"the paper's wing (span {g.span:g} m, chords {g.root_chord:g}/{g.tip_chord:g} m, "
+                   f"AR {g.aspect_ratio:.3g})")
+    if not (args.chord > 0 and args.span > 0):
+        raise UserError(f"--chord {args.chord:g}, --span {args.span:g}: expected lengths > 0 m")
+    g = WingGeometry(span=args.span, root_chord=args.chord, tip_chord=args.chord, sweep_le_deg=0.0,
+                     pivot_fraction=args.pivot)
+    return g, f"rectangular foil c = {args.chord:g} m, span {args.span:g} m (AR {g.aspect_ratio:.3g})"
+
+
 def cmd_foil_tank(args):
     import math
 
-    from flapfoil.models.tank import tank_test
+    from flapfoil.models.tank import AlphaMaxUnreachable, tank_test
 
     from .plots import plot_tank
 
     sts = _strouhal_list(args.st)
     if any(s <= 0 for s in sts):
         raise UserError(f"--st: Strouhal numbers must be > 0, got {sts}")
-    rows = [tank_test(st, args.h0c, math.radians(args.alpha_max_deg), math.radians(args.psi_deg),
-                      lift_model=args.lift_model, unsteady=not args.quasi_steady) for st in sts]
+    if not args.speed > 0:
+        raise UserError(f"--speed {args.speed:g}: expected a carriage speed > 0 m/s")
+    geometry, foil = _tank_foil(args)
+    note = sys.stderr if args.json else sys.stdout
+    rows, skipped = [], []
+    for st in sts:
+        try:
+            r = tank_test(st, args.h0c, math.radians(args.alpha_max_deg), math.radians(args.psi_deg), geometry,
+                          args.speed, args.lift_model, not args.quasi_steady, args.chi, reynolds=args.reynolds)
+        except AlphaMaxUnreachable as err:
+            skipped.append(st)
+            print(f"St {st:.4g}: {err}: no row", file=sys.stderr)
+            continue
+        row = {key: r[src] for key, src in TANK_KEYS}
+        if row["theta0_deg"] < 0:
+            print(f"St {st:.4g}: the heave alone gives less than alpha_max: theta0 < 0, the pitch adds to the "
+                  "heave-induced angle", file=note)
+        if row["CT"] < 0:
+            print(f"St {st:.4g}: C_T = {row['CT']:.3f} < 0: the foil's drag exceeds its thrust", file=sys.stderr)
+        rows.append(row)
     model = f"{args.lift_model}, {'quasi-steady' if args.quasi_steady else 'Wagner lift + added mass'}"
-    print(f"towing tank: paper wing, h0/c = {args.h0c:g}, alpha_max = {args.alpha_max_deg:g} deg, "
-          f"psi = {args.psi_deg:g} deg ({model})")
-    print("     St   k = wc/2U  theta0 [deg]     C_T    C_P     eta")
-    for r in rows:
-        print(f"  {r['strouhal']:5.3f}  {r['reduced_frequency']:9.3f}  {r['theta0_deg']:12.2f}  "
-              f"{r['thrust_coefficient']:6.3f}  {r['power_coefficient']:5.3f}  {r['efficiency']:6.3f}")
+    re_text = (f"Re {args.reynolds:.3g}" if args.reynolds else
+               f"Re = U c / nu = {rows[0]['Re']:.3g}" if rows else "")
+    title = (f"{foil}, U {args.speed:g} m/s, {re_text}; h0/c = {args.h0c:g}, alpha_max = {args.alpha_max_deg:g} deg, "
+             f"psi = {args.psi_deg:g} deg ({model})")
+    if not rows:
+        raise UserError(f"no Strouhal number of {sts} reaches alpha_max = {args.alpha_max_deg:g} deg")
+    if args.json:
+        print(json.dumps(rows, indent=1))
+    else:
+        print(f"towing tank: {title}")
+        print("     St   k = wc/2U  theta0 [deg]  alpha_max [deg]     C_T    C_P     eta  stalled")
+        for r in rows:
+            print(f"  {r['St']:5.3f}  {r['k']:9.3f}  {r['theta0_deg']:12.2f}  {r['alpha_max_reached_deg']:15.2f}  "
+                  f"{r['CT']:6.3f}  {r['CP']:5.3f}  {r['eta']:6.3f}  {r['stall_fraction']:7.2f}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     keys = list(rows[0])
     (out / "tank.csv").write_text(",".join(keys) + "\n" + "\n".join(",".join(f"{r[k]:.6g}" for k in keys)
                                                                         for r in rows) + "\n")
-    png = plot_tank(rows, out / "tank.png", title=f"h0/c = {args.h0c:g}, alpha_max = {args.alpha_max_deg:g} deg, "
-                    f"psi = {args.psi_deg:g} deg ({model})")
-    print(f"wrote {png} and {out / 'tank.csv'}")
+    png = plot_tank(rows, out / "tank.png", title=title)
+    print(f"wrote {png} and {out / 'tank.csv'}", file=note)
     return 0
 
 
@@ -496,8 +546,22 @@ def build_parser():
     tank.add_argument("--alpha-max-deg", type=float, default=15.0, help="peak angle of attack [deg]")
     tank.add_argument("--psi-deg", type=float, default=90.0, help="phase of pitch ahead of heave [deg]")
     tank.add_argument("--st", default="0.2:0.4:5", help="Strouhal numbers, START:STOP:N or comma-separated")
-    tank.add_argument("--lift-model", default="naca0012_static", choices=["linear", "naca0012_static"])
-    tank.add_argument("--quasi-steady", action="store_true", help="no Wagner lift or added mass")
+    tank.add_argument("--chord", type=float, default=None, help="chord of a rectangular foil [m] (with --span; "
+                      "default: the paper's wing)")
+    tank.add_argument("--span", type=float, default=None, help="span of the rectangular foil [m]")
+    tank.add_argument("--pivot", type=float, default=1.0 / 3.0, help="pivot from the leading edge, chord fraction")
+    tank.add_argument("--speed", type=float, default=1.0, help="carriage speed U [m/s]")
+    tank.add_argument("--reynolds", type=float, default=None,
+                      help="Reynolds number of the section data (default U c / nu, fresh water at 20 degC)")
+    tank.add_argument("--chi", type=float, default=1.0, help="lift correction factor")
+    tank.add_argument("--lift-model", default="naca0012_static", choices=list(LIFT_MODELS))
+    unsteady = tank.add_mutually_exclusive_group()
+    unsteady.add_argument("--unsteady", dest="quasi_steady", action="store_false",
+                          help="Wagner lift and added mass (the default)")
+    unsteady.add_argument("--quasi-steady", dest="quasi_steady", action="store_true",
+                          help="no Wagner lift or added mass")
+    tank.add_argument("--json", action="store_true", help="print the rows as JSON (notes go to stderr)")
+    tank.set_defaults(quasi_steady=False)
     tank.add_argument("--out", default="results/tank", help="output directory for the PNG and CSV")
     tank.set_defaults(func=cmd_foil_tank)
     run = sub.add_parser("run", help="co-simulate a scenario (Hull, PitchController and Wing FMUs via fmpy)")

@@ -31,6 +31,7 @@ from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
 
 
+from flapfoil.models.lift_curves import LIFT_MODELS
 from .scenario import Scenario, ScenarioError
 
 SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}
@@ -287,7 +288,8 @@ class CoSimulation:
         return {"span": w.span, "root_chord": w.root_chord, "tip_chord": w.tip_chord, "sweep_le_deg": w.sweep_deg,
                 "pivot_fraction": w.pivot_fraction, "x_position": w.x_position, "depth": w.depth,
                 "rotation_centre_x": self.x_r, "rotation_centre_z": self.z_r,
-                "lift_model": {"linear": 0, "naca0012_static": 1}[w.lift_model], "unsteady": int(w.unsteady),
+                "lift_model": LIFT_MODELS.index(w.lift_model),  # the Wing FMU's code "reynolds": w.reynolds or 0.0,
+                "unsteady": int(w.unsteady),
                 "chi": w.chi, "include_thrust_moment": int(w.include_thrust_moment),
                 "water_density": float(self.db.dataset.attrs.get("rho", 1025.0)), "speed": self.speed,
                 **sea_parameters(self.scenario, self.length)}
@@ -321,7 +323,8 @@ class CoSimulation:
         w = self.scenario.wing
         return FlappingWing(WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction),
                             w.x_position, w.depth, self.speed, (self.x_r, self.z_r), w.lift_model, w.chi,
-                            w.unsteady, w.include_thrust_moment, float(self.db.dataset.attrs.get("rho", 1025.0)))
+                            w.unsteady, w.include_thrust_moment, float(self.db.dataset.attrs.get("rho", 1025.0)),
+                            w.reynolds)
 
     # --- units -----------------------------------------------------------------
     def _units(self, with_wing):

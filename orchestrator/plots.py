@@ -78,13 +78,13 @@ def plot_radiation_fit(fit, omega_e, added_mass, damping, path):
 
 def plot_tank(rows, path, title=""):
     """C_T and efficiency against Strouhal number (towing-tank mode)."""
-    st = [r["strouhal"] for r in rows]
+    st = [r["St"] for r in rows]
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
-    ax.plot(st, [r["thrust_coefficient"] for r in rows], "o-", label=r"$C_T$")
+    ax.plot(st, [r["CT"] for r in rows], "o-", label=r"$C_T$")
     ax.set_xlabel("Strouhal number St = 2 f h0 / U")
     ax.set_ylabel(r"thrust coefficient $C_T$")
     ax2 = ax.twinx()
-    ax2.plot(st, [r["efficiency"] for r in rows], "s--", color="C1", label=r"$\eta$")
+    ax2.plot(st, [r["eta"] for r in rows], "s--", color="C1", label=r"$\eta$")
     ax2.set_ylabel(r"efficiency $\eta$")
     ax2.set_ylim(0, 1.1)
     ax.grid(True, alpha=0.3)

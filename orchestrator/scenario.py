@@ -74,7 +74,9 @@ class Wing(_Section):
     pivot_fraction: float = Field(default=1.0 / 3.0, ge=0, le=1)
     x_position: float = Field(default=15.0, description="pivot x from midship, forward + [m]")
     depth: float = Field(default=7.0, gt=0, description="pivot depth below the calm waterline [m]")
-    lift_model: Literal["linear", "naca0012_static"] = "linear"
+    lift_model: Literal["linear", "naca0012_static", "naca0012_dynamic_stall"] = "linear"
+    reynolds: Optional[float] = Field(default=None, ge=1e4, le=1e7,
+                                      description="Re of the NACA 0012 section data (default U c_mac / nu)")
     unsteady: bool = False
     chi: float = Field(default=1.0, gt=0, le=2)
     include_thrust_moment: bool = True

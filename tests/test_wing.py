@@ -224,7 +224,7 @@ def test_tank_and_wing_rao_commands(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "C_T" in out and (tmp_path / "tank" / "tank.png").is_file()
     lines = (tmp_path / "tank" / "tank.csv").read_text().splitlines()
-    assert len(lines) == 3 and "thrust_coefficient" in lines[0]
+    assert len(lines) == 3 and lines[0].split(",")[:2] == ["St", "k"] and "CT" in lines[0]
     assert main(["rao", "--wing", "--speeds-kn", "10.6", "--out", str(tmp_path / "rao")]) == 0
     out = capsys.readouterr().out
     assert "mean thrust" in out and (tmp_path / "rao" / "rao.png").is_file()
