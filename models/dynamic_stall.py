@@ -19,8 +19,14 @@ The model in water (Mach ~ 0), in semichord time s = U t / b:
   returned exactly, post-stall included;
 * leading-edge vortex: when C_N' exceeds the critical C_N1 the vortex forms;
   its lift builds from the increments of C_v = C_N^C (1 - K(f'')) with time
-  constant T_v while it lies on the chord (vortex time tau_v <= T_vl), then
-  decays with T_v/2; its centre of pressure moves aft as 0.2 (1 - cos(pi tau_v / T_vl));
+  constant T_v while it lies on the chord (vortex time tau_v <= T_vl) and |alpha|
+  grows, and decays otherwise (with T_v/2 once shed).  The pitch-up condition is
+  the variant many implementations use; without it (``vortex_pitch_up_only=False``,
+  the 1989 recursion) the increments also count on the downstroke, where the
+  recovering f'' makes them negative: the vortex lift then changes sign and gives a
+  spurious nose-up moment (+0.14 at k = 0.1), which is why it is not the default.
+  Its centre of pressure moves aft of c/4 as 0.2 (1 - cos(pi tau_v / T_vl)) and stays
+  at 0.4 for what is left of a shed vortex (no jump when tau_v resets);
   a new vortex starts after 2 T_vl if C_N' is still above C_N1;
 * pitching moment about c/4: [K0 + K1 (1 - f'') + K2 sin(pi f''^2)] C_N^f plus the vortex's.
 
@@ -85,8 +91,9 @@ class LeishmanBeddoes:
 
     N_STATES = 5
 
-    def __init__(self, lift_curve, constants=None, critical_normal_force=None):
+    def __init__(self, lift_curve, constants=None, critical_normal_force=None, vortex_pitch_up_only=True):
         c = constants or read_constants()
+        self.vortex_pitch_up_only = bool(vortex_pitch_up_only)
         self.T_P, self.T_f, self.T_v, self.T_vl = c["T_P"], c["T_f"], c["T_v"], c["T_vl"]
         self.K0, self.K1, self.K2 = c["K0"], c["K1"], c["K2"]
         alpha, cl, cd = lift_curve._alpha_list, lift_curve._cl_list, lift_curve._cd_list
@@ -171,7 +178,9 @@ class LeishmanBeddoes:
             tau = ds
         self.tau_v = tau
         cv = self.normal_slope * alpha_e * (1.0 - _kirchhoff(self.f2))
-        if 0.0 < tau <= self.T_vl:
+        # the vortex gathers lift while it lies on the chord (L-B 1989; with vortex_pitch_up_only, only while
+        # |alpha| grows: alpha_f lags alpha_e, so alpha_e beyond alpha_f means a rising |alpha|); else it decays
+        if 0.0 < tau <= self.T_vl and (not self.vortex_pitch_up_only or alpha_e * (alpha_e - self.alpha_f) > 0.0):
             self.cn_vortex = self._e_v * self.cn_vortex + (cv - self.cv_prev) * self._e_v_half
         else:
             self.cn_vortex = self._e_v_shed * self.cn_vortex
@@ -190,8 +199,10 @@ class LeishmanBeddoes:
         s, c = math.sin(alpha_e), math.cos(alpha_e)
         cl = cn * c + cc * s
         cd = cn * s - cc * c
-        tau = min(self.tau_v, self.T_vl)
-        x_vortex = 0.2 * (1.0 - math.cos(math.pi * tau / self.T_vl))
+        tau = self.tau_v
+        # centre of pressure of the vortex lift aft of c/4: travelling over the chord, then at its end for
+        # what is left of a shed vortex
+        x_vortex = 0.2 * (1.0 - math.cos(math.pi * tau / self.T_vl)) if 0.0 < tau <= self.T_vl else 0.4
         cm = (self.K0 + self.K1 * (1.0 - f2) + self.K2 * math.sin(math.pi * f2 * f2)) * cn_f - x_vortex * self.cn_vortex
         stalled = self.tau_v > 0.0 or abs(self.alpha_f) > self.stall_angle
         return cl, cd, cm, stalled

@@ -41,7 +41,7 @@ def test_controller_fmu_applies_the_paper_law_with_limits(fmus):
         c.close()
 
 
-def run_tank_by_fmi(fmus, strouhal, steps_per_cycle=400, cycles=8):
+def run_tank_by_fmi(fmus, strouhal, steps_per_cycle=400, cycles=8, lift_model=1, reynolds=0.0):
     """PrescribedMotion.fmu -> Wing.fmu (Gauss-Seidel) for the towing-tank case of models.tank."""
     g = WingGeometry()
     chord, speed = g.mean_aerodynamic_chord, 1.0
@@ -52,7 +52,7 @@ def run_tank_by_fmi(fmus, strouhal, steps_per_cycle=400, cycles=8):
     try:
         motion.start(heave_amplitude=h0, frequency=omega, pitch_amplitude=theta0, phase=math.radians(90))
         wing.start(x_position=0.0, depth=10 * chord, rotation_centre_x=0.0, rotation_centre_z=0.0, speed=speed,
-                   lift_model=1, unsteady=1, include_thrust_moment=0, sea_state_kind=0)
+                   lift_model=lift_model, unsteady=1, include_thrust_moment=0, sea_state_kind=0, reynolds=reynolds)
         dt = 2 * math.pi / omega / steps_per_cycle
         names = ("heave", "heave_velocity", "heave_acceleration", "theta")
         thrust, power = [], []
@@ -72,23 +72,26 @@ def run_tank_by_fmi(fmus, strouhal, steps_per_cycle=400, cycles=8):
         wing.close()
 
 
-def test_tank_by_fmi_matches_the_model(fmus):
-    ct_fmi, eta_fmi = run_tank_by_fmi(fmus, 0.3)
-    ref = tank_test(0.3)
+@pytest.mark.parametrize("lift_model, code", [("naca0012_static", 1), ("naca0012_dynamic_stall", 2)])
+def test_tank_by_fmi_matches_the_model(fmus, lift_model, code):
+    ref = tank_test(0.3, lift_model=lift_model)
+    ct_fmi, eta_fmi = run_tank_by_fmi(fmus, 0.3, lift_model=code, reynolds=ref["reynolds"])
     # the model uses the exact theta rate and acceleration; the FMU differentiates its theta input
     # (backward differences, half a step late), which enters the 3/4-chord angle and the added mass
     assert ct_fmi == pytest.approx(ref["thrust_coefficient"], rel=0.02)
     assert eta_fmi == pytest.approx(ref["efficiency"], rel=0.03)
 
 
-def test_wing_fmu_rollback_includes_the_wagner_states(fmus):
+@pytest.mark.parametrize("lift_model", [1, 2])
+def test_wing_fmu_rollback_includes_the_wagner_and_dynamic_stall_states(fmus, lift_model):
     w = Unit(fmus["wing"], "wing")
     try:
-        w.start(unsteady=1, lift_model=1, sea_state_kind=1, speed=5.45)
+        w.start(unsteady=1, lift_model=lift_model, sea_state_kind=1, speed=5.45)
+        amplitude = 0.1 if lift_model == 1 else 0.4  # dynamic stall: through stall, the vortex states in play
         def run(t0, n):
             out = []
             for k in range(n):
-                w.set(heave_velocity=math.sin(0.7 * (t0 + k * 0.05)), theta=0.1 * math.cos(0.7 * (t0 + k * 0.05)))
+                w.set(heave_velocity=math.sin(0.7 * (t0 + k * 0.05)), theta=amplitude * math.cos(0.7 * (t0 + k * 0.05)))
                 w.slave.doStep(t0 + k * 0.05, 0.05)
                 out.append(w.get("lift", "thrust", "effective_angle_of_attack", "pivot_torque"))
             return np.array(out)
