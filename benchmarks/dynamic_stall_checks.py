@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flapfoil.models.dynamic_stall import LeishmanBeddoes
+from flapfoil.models.dynamic_stall import pitching_loop
 from flapfoil.models.lift_curves import AIRFOIL_DIR, LADSON, SHELDAHL, LiftCurve, _read_table, neuralfoil_polar
 from flapfoil.models.tank import AlphaMaxUnreachable, tank_test
 from flapfoil.models.wing import WingGeometry
@@ -43,15 +43,10 @@ def neuralfoil_against_measured():
               f"{cln[j]:.3f} at {an[j]:.1f} deg NeuralFoil")
 
 
-def pitching_section(k, mean_deg=15.0, amp_deg=10.0, reynolds=3.4e6, n=400, cycles=4):
-    lb = LeishmanBeddoes(LiftCurve("naca0012_dynamic_stall", 8.0, reynolds=reynolds))
-    ds = 2 * math.pi / k / n
-    out = []
-    for i in range(cycles * n):
-        a = math.radians(mean_deg) + math.radians(amp_deg) * math.sin(k * (i + 1) * ds)
-        lb.advance(a, ds)
-        out.append((a,) + lb.coefficients(a)[:3])
-    return np.array(out[-n:]), lb
+def pitching_section(k, mean_deg=15.0, amp_deg=10.0, reynolds=3.4e6):
+    rows, lb = pitching_loop(LiftCurve("naca0012_dynamic_stall", 8.0, reynolds=reynolds), k, math.radians(mean_deg),
+                             math.radians(amp_deg))
+    return np.array(rows), lb
 
 
 def loops(out_dir):

@@ -206,3 +206,17 @@ class LeishmanBeddoes:
         cm = (self.K0 + self.K1 * (1.0 - f2) + self.K2 * math.sin(math.pi * f2 * f2)) * cn_f - x_vortex * self.cn_vortex
         stalled = self.tau_v > 0.0 or abs(self.alpha_f) > self.stall_angle
         return cl, cd, cm, stalled
+
+
+def pitching_loop(lift_curve, reduced_frequency, mean, amplitude, steps_per_cycle=400, cycles=4, **options):
+    """The section pitching as alpha = mean + amplitude sin(k s) [rad], s in semichords, from rest: the last
+    cycle's rows (alpha, C_l, C_d, C_m about c/4) and the model (its states at the end)."""
+    model = LeishmanBeddoes(lift_curve, **options)
+    k = reduced_frequency
+    ds = 2 * math.pi / k / steps_per_cycle
+    rows = []
+    for i in range(cycles * steps_per_cycle):
+        a = mean + amplitude * math.sin(k * (i + 1) * ds)
+        model.advance(a, ds)
+        rows.append((a,) + model.coefficients(a)[:3])
+    return rows[-steps_per_cycle:], model

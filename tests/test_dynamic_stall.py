@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from flapfoil.models.dynamic_stall import LeishmanBeddoes, read_constants
+from flapfoil.models.dynamic_stall import LeishmanBeddoes, pitching_loop, read_constants
 from flapfoil.models.lift_curves import (AIRFOIL_DIR, LADSON, SHELDAHL, LiftCurve, _read_table, neuralfoil_polar)
 from flapfoil.models.tank import AlphaMaxUnreachable, pitch_amplitude_for_alpha_max, tank_test
 from flapfoil.models.wing import FlappingWing, WingGeometry, WingKinematics
@@ -51,16 +51,10 @@ def test_wing_computes_its_reynolds_number_from_speed_chord_and_viscosity():
 
 
 # --- Leishman-Beddoes -----------------------------------------------------------------
-def pitching_section(k, mean_deg, amp_deg, reynolds=3.4e6, n=400, cycles=4):
-    """The section pitching as alpha = mean + amp sin(k s), s in semichords: (alpha, C_l, C_d, C_m) of the last cycle."""
-    lb = LeishmanBeddoes(LiftCurve("naca0012_dynamic_stall", 8.0, reynolds=reynolds))
-    ds = 2 * math.pi / k / n
-    out = []
-    for i in range(cycles * n):
-        a = math.radians(mean_deg) + math.radians(amp_deg) * math.sin(k * (i + 1) * ds)
-        lb.advance(a, ds)
-        out.append((a,) + lb.coefficients(a)[:3])
-    return np.array(out[-n:]), lb
+def pitching_section(k, mean_deg, amp_deg, reynolds=3.4e6, cycles=4, **options):
+    rows, lb = pitching_loop(LiftCurve("naca0012_dynamic_stall", 8.0, reynolds=reynolds), k, math.radians(mean_deg),
+                             math.radians(amp_deg), cycles=cycles, **options)
+    return np.array(rows), lb
 
 
 def loop_area(x):
@@ -124,13 +118,12 @@ def test_vortex_lift_keeps_its_sign_on_the_downstroke():
     def min_vortex(pitch_up_only):
         lb = LeishmanBeddoes(LiftCurve("naca0012_dynamic_stall", 8.0, reynolds=3.4e6),
                              vortex_pitch_up_only=pitch_up_only)
-        k, n = 0.1, 400
-        ds = 2 * math.pi / k / n
+        ds = 2 * math.pi / 0.1 / 400
         lows = []
-        for i in range(4 * n):
-            lb.advance(math.radians(15) + math.radians(10) * math.sin(k * (i + 1) * ds), ds)
+        for i in range(1600):
+            lb.advance(math.radians(15 + 10 * math.sin(0.1 * (i + 1) * ds)), ds)
             lows.append(lb.cn_vortex)
-        return min(lows[-n:])
+        return min(lows[-400:])
     assert min_vortex(False) < -0.1
     assert min_vortex(True) >= 0.0
 
