@@ -25,7 +25,8 @@ OUTPUTS = (("heave_force", "vertical force of the wing on the hull, +z up", "N")
            ("wing_vertical_displacement", "z_w - mean depth: xi3 - (x_w - x_r) xi5", "m"),
            ("incident_vertical_velocity", "incident orbital velocity at the wing", "m/s"),
            ("theta_rate", "self-pitch rate (backward difference of the theta input)", "rad/s"),
-           ("stalled", "1 when the effective angle exceeds the stall angle", "1"))
+           ("stalled", "1 when stalled: the effective angle beyond the static stall angle (dynamic stall: the "
+                       "lagged angle beyond it, or a leading-edge vortex)", "1"))
 
 
 class Wing(fmu_support.SlaveSupport, Fmi2Slave):

@@ -69,11 +69,20 @@ def pitch_amplitude_for_alpha_max(h0, omega, speed, alpha_max, psi, n=721):
     if excess[0] == 0.0:
         return 0.0
     if cross.size == 0:
-        best = float(np.min(np.abs(peak(np.linspace(-math.pi / 2, math.pi / 2, 721)) - alpha_max))) + alpha_max
-        raise AlphaMaxUnreachable(f"alpha_max = {math.degrees(alpha_max):.4g} deg cannot be met: the peak angle of "
-                                  f"attack is at best {math.degrees(best):.4g} deg at this heave and phase")
-    lo, hi = float(grid[cross[0]]), float(grid[cross[0] + 1])
-    f_lo = excess[cross[0]]
+        # the peak's minimum may dip below alpha_max between two grid points: find it (ternary search)
+        i = int(np.argmin(excess))
+        a, b = float(grid[max(i - 1, 0)]), float(grid[min(i + 1, grid.size - 1)])
+        for _ in range(80):
+            m1, m2 = a + (b - a) / 3, b - (b - a) / 3
+            a, b = (a, m2) if peak(m1)[0] < peak(m2)[0] else (m1, b)
+        best = peak(0.5 * (a + b))[0]
+        if best > alpha_max:
+            raise AlphaMaxUnreachable(f"alpha_max = {math.degrees(alpha_max):.4g} deg cannot be met: the peak angle "
+                                      f"of attack is at best {math.degrees(best):.4g} deg at this heave and phase")
+        lo, hi, f_lo = float(grid[max(i - 1, 0)]), 0.5 * (a + b), excess[max(i - 1, 0)]
+    else:
+        lo, hi = float(grid[cross[0]]), float(grid[cross[0] + 1])
+        f_lo = excess[cross[0]]
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         f_mid = peak(mid)[0] - alpha_max

@@ -288,7 +288,7 @@ class CoSimulation:
         return {"span": w.span, "root_chord": w.root_chord, "tip_chord": w.tip_chord, "sweep_le_deg": w.sweep_deg,
                 "pivot_fraction": w.pivot_fraction, "x_position": w.x_position, "depth": w.depth,
                 "rotation_centre_x": self.x_r, "rotation_centre_z": self.z_r,
-                "lift_model": LIFT_MODELS.index(w.lift_model),  # the Wing FMU's code "reynolds": w.reynolds or 0.0,
+                "lift_model": LIFT_MODELS.index(w.lift_model), "reynolds": w.reynolds or 0.0,  # 0: U c_mac / nu
                 "unsteady": int(w.unsteady),
                 "chi": w.chi, "include_thrust_moment": int(w.include_thrust_moment),
                 "water_density": float(self.db.dataset.attrs.get("rho", 1025.0)), "speed": self.speed,

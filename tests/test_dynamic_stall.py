@@ -184,3 +184,26 @@ def test_foil_tank_command_prints_json_rows_over_a_wide_strouhal_range(tmp_path,
     assert all(b > a for a, b in zip(ct, ct[1:])), ct
     assert {"St", "CT", "eta", "CP", "theta0_deg", "alpha_max_reached_deg", "stall_fraction"} <= set(rows[0])
     assert main(["foil", "tank", "--chord", "0.1", "--st", "0.2"]) == 2  # a chord without a span
+
+
+def test_dynamic_stall_scenario_and_its_wing_parameters():
+    from pathlib import Path
+
+    from flapfoil.orchestrator.master import CoSimulation
+    from flapfoil.orchestrator.scenario import ScenarioError, load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "paper_ss5_10p6kn_dynamic_stall.yaml"
+    scenario = load_scenario(path)
+    assert (scenario.wing.lift_model, scenario.wing.unsteady, scenario.wing.reynolds) == \
+        ("naca0012_dynamic_stall", True, None)
+
+    class Db:  # what wing_parameters reads of the hydrodynamic database
+        dataset = type("D", (), {"attrs": {"rho": 1025.0, "length_m": 50.0}})()
+        speeds = np.array([scenario.ship.speed])
+        rotation_centre = (0.0, -1.0)
+
+    params = CoSimulation(scenario, Db()).wing_parameters()
+    assert params["lift_model"] == 2 and params["reynolds"] == 0.0  # 0: the FMU computes U c_mac / nu
+    assert CoSimulation(load_scenario(path, ["wing.reynolds=2e6"]), Db()).wing_parameters()["reynolds"] == 2e6
+    with pytest.raises(ScenarioError, match="reynolds"):
+        load_scenario(path, ["wing.reynolds=500"])
