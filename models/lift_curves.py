@@ -80,7 +80,8 @@ def neuralfoil_polar(reynolds, airfoil_dir=AIRFOIL_DIR):
     linear in log Re between the tabulated Reynolds numbers."""
     lo, hi = REYNOLDS_RANGE
     if not (math.isfinite(reynolds) and lo <= reynolds <= hi):
-        raise ValueError(f"reynolds = {reynolds!r}: expected {lo:g} to {hi:g} (the range of the section data)")
+        raise ValueError(f"reynolds = {reynolds:.4g}: expected {lo:g} to {hi:g} (the range of the NACA 0012 "
+                         "section data)")
     res, alpha, cl, cd = _read_neuralfoil(airfoil_dir)
     x = np.log(res)
     j = int(min(max(np.searchsorted(x, math.log(reynolds)) - 1, 0), len(x) - 2))
@@ -124,9 +125,11 @@ class LiftCurve:
     """C_L(alpha) and C_D(alpha) of the finite wing.
 
     model: 'linear' (the paper: C_L = chi 2 pi AR/(AR+2) alpha, no drag, never
-    stalls) or 'naca0012_static' (the composite table with stall, profile
-    plus induced drag).  ``stall_angle`` [rad] is the geometric angle of the
-    finite wing's C_L maximum.
+    stalls) or 'naca0012_static' (the NACA 0012 section at ``reynolds``, or the
+    measured composite without it, with stall, profile plus induced drag);
+    'naca0012_dynamic_stall' has the same static curve, which
+    :mod:`dynamic_stall` runs on.  ``stall_angle`` [rad] is the geometric angle
+    of the finite wing's static stall.
     """
 
     def __init__(self, model="linear", aspect_ratio=8.0, chi=1.0, airfoil_dir=AIRFOIL_DIR, reynolds=None):

@@ -40,7 +40,7 @@ def test_section_data_follow_reynolds_number():
     _, cl_mid, _ = neuralfoil_polar(math.sqrt(1e5 * 1.5e5))
     _, cl_hi, _ = neuralfoil_polar(1.5e5)
     assert np.allclose(cl_mid, 0.5 * (cl + cl_hi))
-    with pytest.raises(ValueError, match="reynolds = 5000.0: expected 10000 to 1e\\+07"):
+    with pytest.raises(ValueError, match="reynolds = 5000: expected 10000 to 1e\\+07"):
         LiftCurve("naca0012_static", 6.0, reynolds=5e3)
 
 
