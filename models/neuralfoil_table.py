@@ -49,13 +49,13 @@ def tabulate(reynolds=REYNOLDS, alpha_deg=ALPHA_DEG, n_crit=N_CRIT, model_size=M
     return rows
 
 
-def write(path=None, **kwargs):
+def write(path=None, n_crit=N_CRIT):
     import importlib.metadata
 
     path = path or os.path.join(AIRFOIL_DIR, NEURALFOIL)
-    rows = tabulate(**kwargs)
+    rows = tabulate(n_crit=n_crit)
     version = importlib.metadata.version("neuralfoil")
-    header = (f"# NACA 0012 section polars from NeuralFoil {version} (model_size {MODEL_SIZE}, n_crit {N_CRIT:g}, "
+    header = (f"# NACA 0012 section polars from NeuralFoil {version} (model_size {MODEL_SIZE}, n_crit {n_crit:g}, "
               "free transition), tabulated by flapfoil.models.neuralfoil_table\n"
               "# Regenerate: pip install -e \".[neuralfoil]\"; python -m flapfoil.models.neuralfoil_table\n"
               "# C_m about the quarter chord, nose up +; confidence is NeuralFoil's analysis_confidence\n"
@@ -70,8 +70,10 @@ def write(path=None, **kwargs):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default=None, help="output CSV (default: the committed table)")
+    p.add_argument("--n-crit", type=float, default=N_CRIT,
+                   help="XFoil's transition amplification exponent (9: quiet tunnel; lower: more turbulent water)")
     args = p.parse_args(argv)
-    print(f"wrote {write(args.out)}")
+    print(f"wrote {write(args.out, args.n_crit)}")
 
 
 if __name__ == "__main__":
