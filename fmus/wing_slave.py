@@ -7,9 +7,9 @@ for t + dt.  The build replaces ``_flapfoil_embedded`` by a content-hashed name.
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
-from _flapfoil_embedded import constants, fmu_support, waves, wing
+from _flapfoil_embedded import constants, fmu_support, lift_curves, waves, wing
 
-LIFT_MODELS = {0: "linear", 1: "naca0012_static"}
+LIFT_MODELS = dict(enumerate(lift_curves.LIFT_MODELS))  # the lift_model codes
 # the paper's assumptions as integer codes (0: the default, physical reading); models.wing explains each
 INFLOW = {0: "relative", 1: "hull_motion"}
 LIFT_NORMAL_TO = {0: "inflow", 1: "chord"}
@@ -31,7 +31,8 @@ OUTPUTS = (("heave_force", "vertical force of the wing on the hull, +z up", "N")
            ("incident_vertical_velocity", "incident orbital velocity at the wing", "m/s"),
            ("incident_wave_elevation", "incident wave elevation above the wing's mean position x_w", "m"),
            ("theta_rate", "self-pitch rate (backward difference of the theta input)", "rad/s"),
-           ("stalled", "1 when the effective angle exceeds the stall angle", "1"))
+           ("stalled", "1 when stalled: the effective angle beyond the static stall angle (dynamic stall: the "
+                       "lagged angle beyond it, or a leading-edge vortex)", "1"))
 
 
 class Wing(fmu_support.SlaveSupport, Fmi2Slave):
@@ -55,7 +56,11 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
           constants.PAPER_ROTATION_CENTRE[0])
         d("rotation_centre_z", "parameter", "hull rotation centre z from the waterline", "m",
           constants.PAPER_ROTATION_CENTRE[1])
-        d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall", start=0, kind="integer")
+        d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall, "
+          "2 NACA 0012 with Leishman-Beddoes dynamic stall", start=0, kind="integer")
+        d("reynolds", "parameter", "Reynolds number of the NACA 0012 section data; 0: U c_mac / nu", "1", 0.0)
+        d("kinematic_viscosity", "parameter", "nu of the water, for the Reynolds number", "m2/s",
+          constants.KINEMATIC_VISCOSITY_SEA_WATER)
         d("unsteady", "parameter", "1: Wagner lift states and added-mass lift", start=0, kind="integer")
         d("chi", "parameter", "lift correction factor", "1", 1.0)
         d("include_thrust_moment", "parameter", "1: pitch moment includes (z_w - z_r) x thrust", start=1,
@@ -93,7 +98,8 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
         try:
             model = LIFT_MODELS.get(int(self.lift_model))
             if model is None:
-                raise ValueError(f"lift_model = {self.lift_model}: expected 0 (linear) or 1 (naca0012_static)")
+                raise ValueError(f"lift_model = {self.lift_model}: expected 0 (linear), 1 (naca0012_static) or "
+                                 "2 (naca0012_dynamic_stall)")
             options = {}
             for name, key, codes in (("inflow", "inflow", INFLOW), ("lift_normal_to", "lift_normal_to", LIFT_NORMAL_TO),
                                      ("dynamic_pressure", "dynamic_pressure", DYNAMIC_PRESSURE),
@@ -107,7 +113,8 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
             self._wing = wing.FlappingWing(geometry, self.x_position, self.depth, self.speed,
                                            (self.rotation_centre_x, self.rotation_centre_z), model, self.chi,
                                            bool(self.unsteady), bool(self.include_thrust_moment),
-                                           self.water_density, profile_drag=self.profile_drag,
+                                           self.water_density, float(self.reynolds) or None,
+                                           self.kinematic_viscosity, profile_drag=self.profile_drag,
                                            span_efficiency=(self.span_efficiency or None), **options)
             self._probe = self.sea_components(waves).probe(self._wing.x_position, -self._wing.depth, self._wing.speed)
             self._theta_prev = float(self.theta)
@@ -143,12 +150,16 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
     def internal_state(self):
         if self._wing is None:
             return {}
-        return {"wagner": list(self._wing.wagner_state), "theta_prev": self._theta_prev,
+        ds = self._wing.dynamic_stall
+        return {"wagner": list(self._wing.wagner_state), "dynamic_stall": ds.state if ds else [],
+                "theta_prev": self._theta_prev,
                 "theta_rate_prev": self._theta_rate_prev, "t": self._time, "waves": self._probe.snapshot()}
 
     def restore_internal_state(self, internal):
         if internal and self._wing is not None:
             self._wing.wagner_state = [float(v) for v in internal["wagner"]]
+            if self._wing.dynamic_stall is not None:
+                self._wing.dynamic_stall.state = internal["dynamic_stall"]
             self._theta_prev = float(internal["theta_prev"])
             self._theta_rate_prev = float(internal["theta_rate_prev"])
             self._time = float(internal["t"])

@@ -41,6 +41,8 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, 
 
 from flapfoil.fmus.fmu_support import MASTER_LOGS
 
+from flapfoil.models.lift_curves import LIFT_MODELS
+
 from . import foreign
 from .lifecycle import InterruptGuard, Progress as _ProgressBar, RunInterrupted, UnitWatchdog
 from .scenario import Scenario, ScenarioError
@@ -358,7 +360,8 @@ class CoSimulation:
         return {"span": w.span, "root_chord": w.root_chord, "tip_chord": w.tip_chord, "sweep_le_deg": w.sweep_deg,
                 "pivot_fraction": w.pivot_fraction, "x_position": w.x_position, "depth": w.depth,
                 "rotation_centre_x": self.x_r, "rotation_centre_z": self.z_r,
-                "lift_model": {"linear": 0, "naca0012_static": 1}[w.lift_model], "unsteady": int(w.unsteady),
+                "lift_model": LIFT_MODELS.index(w.lift_model), "reynolds": w.reynolds or 0.0,  # 0: U c_mac / nu
+                "unsteady": int(w.unsteady),
                 "chi": w.chi, "include_thrust_moment": int(w.include_thrust_moment),
                 "water_density": float(self.db.dataset.attrs.get("rho", 1025.0)), "speed": self.speed,
                 **option_codes(w, WING_OPTION_CODES),
@@ -401,8 +404,9 @@ class CoSimulation:
         return FlappingWing(WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction),
                             w.x_position, w.depth, self.speed, (self.x_r, self.z_r), w.lift_model, w.chi,
                             w.unsteady, w.include_thrust_moment, float(self.db.dataset.attrs.get("rho", 1025.0)),
-                            inflow=w.inflow, lift_normal_to=w.lift_normal_to, dynamic_pressure=w.dynamic_pressure,
-                            drag=w.drag, profile_drag=w.drag_cd0, span_efficiency=w.span_efficiency)
+                            w.reynolds, inflow=w.inflow, lift_normal_to=w.lift_normal_to,
+                            dynamic_pressure=w.dynamic_pressure, drag=w.drag, profile_drag=w.drag_cd0,
+                            span_efficiency=w.span_efficiency)
 
     def wing_sections(self, system=None):
         """{wing unit: its wing section} of the system's built-in wings."""
