@@ -128,3 +128,78 @@ def markdown_tables(results) -> str:
                      f"{100 * r['A33_error']:+.1f} % | {r['B33_measured']:.3f} | {r['B33_computed']:.3f} | "
                      f"{100 * r['B33_error']:+.1f} % |")
     return "\n".join(lines) + "\n"
+
+
+def wigley_added_resistance(n_length=24, n_depth=6, n_omega=16, data_dir=None, models=("I", "II", "III", "IV"),
+                            progress=False):
+    """Gerritsma-Beukelman R_aw of Wigley I-IV at Fn 0.2 against Journee's measured peaks (Table 8 peaks).
+
+    The BEM problems are solved at ``n_omega`` wave frequencies (lambda/L 0.5 to 2.5); the coefficients
+    are interpolated to 201 wave lengths, as ``flapfoil rao`` does, so that the narrow peak is resolved.
+    Returns {'peaks': rows per model, 'curves': {model: (lambda_over_L, R_aw nd)}}.
+    """
+    from .added_resistance import compute_sections, gerritsma_beukelman, nondimensional_added_resistance
+
+    L = WIGLEY_LENGTH
+    U = 0.2 * math.sqrt(GRAVITY * L)
+    measured = {r["model"]: r["Raw_peak_nd"] for r in read_table("wigley_added_resistance_peaks_fn020.csv", data_dir)}
+    omegas = _omega_of(np.linspace(0.5, 2.5, n_omega))
+    fine_lam = np.linspace(0.5, 2.5, 201)
+    fine = _omega_of(fine_lam)
+    out = {"peaks": [], "curves": {}, "mesh": f"{n_length} x {n_depth} panels per side"}
+    for model in models:
+        hull = wigley_hull(model, n_length=n_length, n_depth=n_depth)
+        sections = compute_sections(hull, omegas + omegas**2 / GRAVITY * U, progress=progress)
+        db = HydrodynamicDatabase.from_capytaine_dataset(
+            build_database(hull, omegas, [U], treatment="strip", progress=progress))
+        rao = response_amplitude_operators(db, U, fine, length=L)
+        nd = {}
+        for label, kwargs in (("GB", {}), ("GB, no Smith correction", {"smith": False})):
+            r = gerritsma_beukelman(sections, fine, rao.heave.values, rao.pitch.values, U, db.rotation_centre[0],
+                                    **kwargs)
+            nd[label] = nondimensional_added_resistance(r, hull.rho, hull.beam, L)
+        curve = nd["GB"]
+        i = int(np.argmax(curve))
+        out["curves"][model] = (fine_lam, curve)
+        out["peaks"].append({"model": model, "measured_peak": measured.get(model, float("nan")),
+                             "computed_peak": float(curve[i]), "lambda_over_L_at_peak": float(fine_lam[i]),
+                             "error": float(curve[i] / measured.get(model, float("nan")) - 1),
+                             "computed_peak_no_smith": float(np.max(nd["GB, no Smith correction"]))})
+    return out
+
+
+def zero_speed_added_resistance_methods(model="III", n_length=24, n_depth=6, lambda_over_L=(0.7, 0.9, 1.1, 1.4, 2.0)):
+    """Wigley at Fn 0: Gerritsma-Beukelman against Maruo's far-field formula (Capytaine Kochin functions), from
+    the same BEM solution; also the far-field radiated power alone (k P / w, Maruo without the direction term)."""
+    from .added_resistance import compute_sections, gerritsma_beukelman, maruo_zero_speed
+
+    L = WIGLEY_LENGTH
+    hull = wigley_hull(model, n_length=n_length, n_depth=n_depth)
+    lam = np.asarray(lambda_over_L, dtype=float)
+    om = _omega_of(lam)
+    maruo, x3, x5, power = maruo_zero_speed(hull, om, with_power=True)
+    sections = compute_sections(hull, om)
+    gb = gerritsma_beukelman(sections, om, x3, x5, 0.0, hull.x_r)
+    scale = hull.rho * GRAVITY * hull.beam**2 / L
+    return [{"model": model, "lambda_over_L": float(l), "gb": float(g / scale), "maruo": float(m / scale),
+             "energy_only": float(p / scale), "heave_rao": float(abs(h3)), "pitch_rao": float(abs(h5) / (w * w / GRAVITY))}
+            for l, g, m, p, h3, h5, w in zip(lam, gb, maruo, power, x3, x5, om)]
+
+
+def added_resistance_markdown(peaks=None, zero=None) -> str:
+    lines = []
+    if peaks is not None:
+        lines += [f"### Wigley I-IV, Fn = 0.2: peak R_aw/(rho g zeta^2 B^2/L) ({peaks['mesh']})", "",
+                  "| model | measured peak | GB peak | lambda/L at peak | error | GB peak, no Smith correction |",
+                  "|---|---|---|---|---|---|"]
+        for r in peaks["peaks"]:
+            lines.append(f"| {r['model']} | {r['measured_peak']:.1f} | {r['computed_peak']:.2f} | "
+                         f"{r['lambda_over_L_at_peak']:.2f} | {100 * r['error']:+.0f} % | {r['computed_peak_no_smith']:.2f} |")
+    if zero is not None:
+        lines += ["", f"### Wigley {zero[0]['model']}, Fn = 0: two methods, R_aw/(rho g zeta^2 B^2/L)", "",
+                  "| lambda/L | heave RAO | pitch RAO/k | Gerritsma-Beukelman | Maruo (far field) | far-field power k P/w |",
+                  "|---|---|---|---|---|---|"]
+        for r in zero:
+            lines.append(f"| {r['lambda_over_L']:.2f} | {r['heave_rao']:.3f} | {r['pitch_rao']:.3f} | {r['gb']:.3f} | "
+                         f"{r['maruo']:.3f} | {r['energy_only']:.3f} |")
+    return "\n".join(lines) + "\n"

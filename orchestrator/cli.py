@@ -175,6 +175,52 @@ def _print_sea_statistics(db, speeds, args):
               f"{ww['mean_thrust_N'] / KILOPOND:6.0f}")
 
 
+def cmd_hydro_sections(args):
+    from flapfoil.models.added_resistance import (compute_sections, default_section_frequencies, default_sections_path,
+                                                  save_sections)
+    from flapfoil.models.hull_geometry import load_hull
+
+    hull = load_hull(args.hull)
+    out = Path(args.out) if args.out else default_sections_path(hull.name)
+    sections = compute_sections(hull, default_section_frequencies(hull.length, args.n_omega), progress=not args.quiet)
+    save_sections(sections, out)
+    print(f"wrote {out} ({sections.x.size} strips x {sections.omega.size} frequencies, {hull.mesh.nb_faces} panels)")
+    return 0
+
+
+def cmd_hydro_added_resistance(args):
+    from flapfoil.models.validation import (added_resistance_markdown, wigley_added_resistance,
+                                            zero_speed_added_resistance_methods)
+
+    peaks = wigley_added_resistance(args.n_length, args.n_depth, args.n_omega, args.data_dir, progress=not args.quiet)
+    zero = zero_speed_added_resistance_methods("III", args.n_length, args.n_depth)
+    print(added_resistance_markdown(peaks, zero), end="")
+    return 0
+
+
+def cmd_hull_resistance(args):
+    from flapfoil.models.calm_water_resistance import holtrop_mennen
+    from flapfoil.models.constants import KNOT
+    from flapfoil.models.resistance_balance import PAPER_WETTED_SURFACE_M2, particulars_from_hull
+
+    hull = _hull(args)
+    wetted = args.wetted_surface or (PAPER_WETTED_SURFACE_M2 if hull.name == "paper_ship" else None)
+    p = particulars_from_hull(hull, wetted)
+    print(f"{hull.name}: L {p.length:g} m, B {p.beam:g} m, T {p.draught:g} m, volume {p.displacement_volume:.1f} m3, "
+          f"C_B {p.block_coefficient:.3f}, C_M {p.midship_coefficient:.3f}, C_P {p.prismatic_coefficient:.3f}, "
+          f"C_WP {p.waterplane_coefficient:.3f}, lcb {p.lcb_percent:+.2f} % L, S {p.bare_hull_wetted_surface:.1f} m2 "
+          f"(Holtrop-Mennen {args.version}, ITTC-57 friction)")
+    print(" speed [kn]     Fn   C_F*1e3   1+k1   R_F [kN]  R_W [kN]  R_A [kN]  R_total [kN]  P_E [kW]")
+    for kn in _parse_list(args.speeds_kn, "speeds-kn"):
+        if kn <= 0:
+            raise UserError(f"--speeds-kn {kn:g}: expected speeds > 0 kn")
+        r = holtrop_mennen(p, kn * KNOT, args.version)
+        print(f" {kn:10.2f}  {r['froude_number']:5.3f}  {1e3 * r['friction_coefficient']:8.4f}  {r['form_factor']:5.3f}  "
+              f"{r['friction_N'] / 1e3:9.2f}  {r['wave_N'] / 1e3:8.2f}  {r['correlation_N'] / 1e3:8.2f}  "
+              f"{r['total_N'] / 1e3:12.2f}  {r['total_N'] * kn * KNOT / 1e3:8.1f}")
+    return 0
+
+
 def cmd_hydro_validate(args):
     from flapfoil.models.validation import markdown_tables, wigley_comparisons
 
@@ -428,6 +474,14 @@ def build_parser():
     info.add_argument("--json", action="store_true", help="print JSON with SI keys")
     info.set_defaults(func=cmd_hull_info)
 
+    res = hull.add_parser("resistance", help="calm-water resistance (Holtrop-Mennen, ITTC-57 friction)")
+    res.add_argument("--hull", default=None)
+    res.add_argument("--speeds-kn", default="8.61,10.6,12.9", help="comma-separated speeds in knots")
+    res.add_argument("--version", default="1984", choices=["1982", "1984"], help="Holtrop-Mennen version")
+    res.add_argument("--wetted-surface", type=float, default=None,
+                     help="bare-hull wetted surface [m2] (default: the paper's 380 m2 for paper_ship, else the mesh's)")
+    res.set_defaults(func=cmd_hull_resistance)
+
     fit = hull.add_parser("fit", help="state-space fit of the radiation memory at one speed (JSON + PNG)")
     fit.add_argument("--hull", default=None)
     fit.add_argument("--database", default=None)
@@ -467,6 +521,23 @@ def build_parser():
     build.add_argument("--out", default=None, help="NetCDF path (default: the hull's database in models/data/)")
     build.add_argument("--quiet", action="store_true", help="no progress bar")
     build.set_defaults(func=cmd_hydro_build)
+
+    sec = hydro.add_parser("sections", help="sectional heave added mass and damping per strip of the mesh "
+                           "(Capytaine pressure; for the added resistance), NetCDF")
+    sec.add_argument("--hull", default=None)
+    sec.add_argument("--n-omega", type=int, default=40, help="number of radiation frequencies")
+    sec.add_argument("--out", default=None, help="NetCDF path (default: models/data/<hull>_sections.nc)")
+    sec.add_argument("--quiet", action="store_true")
+    sec.set_defaults(func=cmd_hydro_sections)
+
+    ar = hydro.add_parser("added-resistance", help="Gerritsma-Beukelman added resistance against Journee's Wigley "
+                          "peaks, and against Maruo's far-field formula at Fn 0 (Markdown)")
+    ar.add_argument("--n-length", type=int, default=24, help="panels along the half length")
+    ar.add_argument("--n-depth", type=int, default=6, help="panels down the draught")
+    ar.add_argument("--n-omega", type=int, default=16, help="BEM wave frequencies (lambda/L 0.5 to 2.5)")
+    ar.add_argument("--data-dir", default=None, help="published data folder (default ../shared/data)")
+    ar.add_argument("--quiet", action="store_true")
+    ar.set_defaults(func=cmd_hydro_added_resistance)
 
     val = hydro.add_parser("validate", help="compare the BEM pipeline with Journee's Wigley experiments (Markdown)")
     val.add_argument("--n-length", type=int, default=40, help="panels along the half length")

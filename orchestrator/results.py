@@ -94,7 +94,102 @@ def summarise(record, scenario, wing_arm=None, bare=None):
             s["pitch_significant_without_wing_rad"] = 4 * float(np.std(b["pitch"]))
             if wing_arm is not None:
                 s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
+        if not record.failed:
+            s.update(resistance_and_seakeeping(scenario, s))
     return s
+
+
+#: the keys :func:`resistance_and_seakeeping` adds (``flapfoil compare`` shows them)
+CRITERIA = {  # criterion with the wing: the same without it
+    "bow_vertical_acceleration_rms_g": "bow_vertical_acceleration_rms_without_wing_g",
+    "bridge_vertical_acceleration_rms_g": "bridge_vertical_acceleration_rms_without_wing_g",
+    "pitch_rms_deg": "pitch_rms_without_wing_deg",
+    "slamming_probability": "slamming_probability_without_wing",
+    "deck_wetness_probability": "deck_wetness_probability_without_wing",
+}
+BALANCE_KEYS = ("calm_water_resistance_N", "added_resistance_N", "added_resistance_without_wing_N",
+                "thrust_share_of_resistance", "effective_power_saving_fraction") \
+    + tuple(k for pair in CRITERIA.items() for k in pair)
+
+
+def resistance_and_seakeeping(scenario, summary):
+    """The balance of resistance and the seakeeping criteria, with and without the wing (linear theory).
+
+    Calm water: Holtrop-Mennen 1984; added resistance: Gerritsma-Beukelman on the frequency-domain RAOs in
+    the scenario's own sea components (with the wing: the coupled linear reference, the paper's law);
+    the thrust and actuator power come from the co-simulation (``summary``).  Keys that cannot be
+    computed (no sections file for the hull, a controller the reference does not model) are None, and
+    ``balance_note`` says why.  Definitions: models/resistance_balance.py and docs/hull_pipeline.md.
+    """
+    from flapfoil.models.added_resistance import load_sections, sections_path_for
+    from flapfoil.models.hydrodynamic_database import database_source, load_database
+    from flapfoil.models.resistance_balance import added_resistance_in_sea, balance, calm_water_resistance, \
+        particulars_from_database
+    from flapfoil.models.seakeeping_criteria import minimum_bow_height_icll1966, seakeeping_criteria
+
+    from .master import CoSimulation, sea_components
+
+    out = dict.fromkeys(BALANCE_KEYS)
+    notes = []
+    name, db_path = database_source(scenario.ship.hull)
+    db = load_database(db_path)
+    sim = CoSimulation(scenario, db)
+    U, L = sim.speed, sim.length
+    components = sea_components(scenario, L)
+    particulars = particulars_from_database(db)
+    if particulars is None:
+        notes.append("no hull particulars for Holtrop-Mennen in the database (rebuild it with flapfoil hydro build)")
+    out["calm_water_resistance_N"] = calm_water_resistance(particulars, U)
+    if scenario.sea.kind == "calm":
+        out.update(added_resistance_N=0.0, added_resistance_without_wing_N=0.0)
+        out.update(balance(out["calm_water_resistance_N"], 0.0, 0.0 if scenario.wing.enabled else None,
+                           summary.get("mean_thrust_N"), summary.get("mean_actuator_power_W"), U))
+        out["balance_note"] = "; ".join(notes) or "calm water"
+        return out
+    reference_wing = scenario.wing.enabled and scenario.controller.law == "paper" and scenario.controller.fmu is None
+    if scenario.wing.enabled and not reference_wing:
+        notes.append("with-wing frequency-domain reference models the paper's law only: with-wing keys left out")
+    try:
+        sections = load_sections(sections_path_for(name, db_path))
+    except (FileNotFoundError, ValueError) as err:
+        sections = None
+        notes.append(str(err))
+    wing = sim.model_wing() if reference_wing else None
+    feathering = scenario.controller.feathering
+    if sections is not None:
+        raw = added_resistance_in_sea(db, sections, U, components, wing, feathering)
+        out["added_resistance_without_wing_N"] = raw["without"][0]
+        if "with" in raw:
+            out["added_resistance_N"] = raw["with"][0]
+        elif not scenario.wing.enabled:
+            out["added_resistance_N"] = raw["without"][0]
+        out.update(balance(out["calm_water_resistance_N"], out["added_resistance_without_wing_N"],
+                           out["added_resistance_N"] if scenario.wing.enabled else None,
+                           summary.get("mean_thrust_N"), summary.get("mean_actuator_power_W"), U))
+    # the criteria need only the RAOs
+    from flapfoil.models.coupled_frequency_domain import coupled_raos
+    from flapfoil.models.seakeeping import response_amplitude_operators
+
+    T = float(db.dataset.attrs.get("draught_m", 2.8))
+    freeboard = scenario.seakeeping.freeboard_fp
+    if freeboard is None:
+        cb = particulars.block_coefficient if particulars is not None else 0.68
+        freeboard = minimum_bow_height_icll1966(L, cb)
+    out["freeboard_fp_m"] = freeboard
+    bare = response_amplitude_operators(db, U, components.omega)
+    cases = {"without": bare}
+    if wing is not None:
+        cases["with"] = coupled_raos(db, wing, feathering, components.omega)
+    elif not scenario.wing.enabled:
+        cases["with"] = bare
+    for case, raos in cases.items():
+        crit = seakeeping_criteria(raos.heave.values, raos.pitch.values, components, U, L, T, freeboard,
+                                   x_r=sim.x_r, bridge_x=scenario.seakeeping.bridge_x)
+        for with_key, without_key in CRITERIA.items():
+            out[with_key if case == "with" else without_key] = crit[with_key]
+    out["balance_note"] = "; ".join(notes) or ("linear theory: Holtrop-Mennen 1984, Gerritsma-Beukelman R_aw on "
+                                               "frequency-domain RAOs, NORDFORSK 1987 criteria")
+    return out
 
 
 def _naca0012_stall_angle(scenario):

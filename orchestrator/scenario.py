@@ -132,6 +132,14 @@ class Simulation(_Section):
         return self
 
 
+class Seakeeping(_Section):
+    """Where the seakeeping criteria are evaluated (models/seakeeping_criteria.py)."""
+
+    bridge_x: float = Field(default=0.0, description="bridge position from midship, forward + [m]")
+    freeboard_fp: Optional[float] = Field(default=None, gt=0, description="freeboard at the forward perpendicular "
+                                          "[m]; default: the minimum bow height of the 1966 Load Line Convention")
+
+
 class Output(_Section):
     directory: Optional[str] = None
     plots: bool = True
@@ -145,6 +153,7 @@ class Scenario(_Section):
     wing: Wing = Field(default_factory=Wing)
     controller: Controller = Field(default_factory=Controller)
     simulation: Simulation = Field(default_factory=Simulation)
+    seakeeping: Seakeeping = Field(default_factory=Seakeeping)
     output: Output = Field(default_factory=Output)
 
     def digest(self) -> str:

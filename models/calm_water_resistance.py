@@ -1,0 +1,213 @@
+"""Calm-water resistance: Holtrop & Mennen's statistical method with ITTC-57 friction.
+
+R_total = R_F (1 + k1) + R_APP + R_W + R_B + R_TR + R_A          (Holtrop & Mennen 1982; Holtrop 1984)
+
+* R_F = 1/2 rho V^2 S C_F, C_F = 0.075 / (log10 Re - 2)^2 (ITTC 1957), Re = V L / nu;
+* 1 + k1, the hull form factor, L_R = L (1 - C_P + 0.06 C_P lcb / (4 C_P - 1)) the length of the run:
+  1982: c13 {0.93 + c12 (B/L_R)^0.92497 (0.95 - C_P)^-0.521448 (1 - C_P + 0.0225 lcb)^0.6906},
+        c13 = 1 + 0.003 C_stern, c12 = (T/L)^0.2228446 (T/L > 0.05), 48.20 (T/L - 0.02)^2.078 + 0.479948
+        (0.02 < T/L < 0.05), 0.479948 (T/L < 0.02);
+  1984: 0.93 + 0.487118 c14 (B/L)^1.06806 (T/L)^0.46106 (L/L_R)^0.121563 (L^3/V)^0.36486 (1 - C_P)^-0.604247,
+        c14 = 1 + 0.011 C_stern;
+* R_APP = 1/2 rho V^2 S_APP (1 + k2) C_F;
+* R_W = c1 c2 c5 V rho g exp(m1 Fn^d + m cos(lambda Fn^-2)) for Fn <= 0.4, where the second term is
+  m2 = c15 C_P^2 exp(-0.1 Fn^-2) in the 1982 paper and m4 = 0.4 c15 exp(-0.034 Fn^-3.29) in the 1984
+  re-analysis (``version``), the other coefficients being the same in both;
+* R_B (bulbous bow near the surface), R_TR (immersed transom), R_A = 1/2 rho V^2 S C_A (model-ship
+  correlation allowance, c2 and c4 as in 1982).
+
+lcb is in per cent of L forward of L/2 (negative aft).  The half angle of entrance i_E and the wetted
+surface S come from the method's own regressions unless given.  The 1984 formulas for Fn > 0.55 are not
+implemented (an error says so): flapfoil's ships are displacement ships at Fn <= 0.4.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from .constants import GRAVITY, KINEMATIC_VISCOSITY_SEA_WATER, RHO_SEA_WATER
+
+VERSIONS = ("1982", "1984")
+
+
+def ittc57_friction_coefficient(reynolds):
+    """C_F = 0.075 / (log10 Re - 2)^2 (ITTC 1957 model-ship correlation line)."""
+    if not reynolds > 100.0:
+        raise ValueError(f"reynolds = {reynolds!r}: expected a Reynolds number > 100")
+    return 0.075 / (math.log10(reynolds) - 2.0) ** 2
+
+
+@dataclass(frozen=True)
+class ResistanceParticulars:
+    """What Holtrop-Mennen needs of a hull [m, m^2, m^3, per cent of L]."""
+
+    length: float  # waterline length L
+    beam: float
+    draught: float  # mean draught T
+    displacement_volume: float
+    lcb_percent: float  # LCB in per cent of L forward of L/2
+    midship_coefficient: float  # C_M
+    waterplane_coefficient: float  # C_WP
+    wetted_surface: float | None = None  # S, bare hull; None: Holtrop-Mennen's regression
+    draught_fore: float | None = None  # T_F; None: T
+    bulb_area: float = 0.0  # A_BT, transverse bulb area at the forward perpendicular
+    bulb_centre_height: float = 0.0  # h_B above the keel
+    transom_area: float = 0.0  # A_T, immersed transom area at rest
+    stern_shape: float = 0.0  # C_stern: -25 pram with gondola, -10 V, 0 normal, +10 U with Hogner stern
+    appendage_area: float = 0.0  # S_APP
+    appendage_form_factor: float = 1.5  # (1 + k2) of the appendages
+    half_entrance_angle_deg: float | None = None  # i_E; None: Holtrop-Mennen's regression
+    rho: float = RHO_SEA_WATER
+    kinematic_viscosity: float = KINEMATIC_VISCOSITY_SEA_WATER
+
+    def __post_init__(self):
+        for key in ("length", "beam", "draught", "displacement_volume", "midship_coefficient",
+                    "waterplane_coefficient", "rho", "kinematic_viscosity"):
+            v = getattr(self, key)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{key} = {v!r}: expected a finite number > 0")
+        for key in ("midship_coefficient", "waterplane_coefficient"):
+            if getattr(self, key) > 1.0:
+                raise ValueError(f"{key} = {getattr(self, key)!r}: expected a coefficient <= 1")
+        if self.block_coefficient >= 1.0:
+            raise ValueError(f"displacement_volume = {self.displacement_volume!r}: gives C_B = "
+                             f"{self.block_coefficient:.3f}; expected C_B < 1 for L, B, T given")
+        if self.prismatic_coefficient >= 1.0:
+            raise ValueError(f"midship_coefficient = {self.midship_coefficient!r}: gives C_P = C_B/C_M = "
+                             f"{self.prismatic_coefficient:.3f}; expected C_P < 1")
+
+    @property
+    def block_coefficient(self):
+        return self.displacement_volume / (self.length * self.beam * self.draught)
+
+    @property
+    def prismatic_coefficient(self):
+        return self.block_coefficient / self.midship_coefficient
+
+    @property
+    def run_length(self):
+        """L_R = L (1 - C_P + 0.06 C_P lcb / (4 C_P - 1))."""
+        cp = self.prismatic_coefficient
+        return self.length * (1.0 - cp + 0.06 * cp * self.lcb_percent / (4.0 * cp - 1.0))
+
+    def wetted_surface_regression(self):
+        """Holtrop-Mennen (1982): S = L (2T + B) C_M^0.5 (0.4530 + 0.4425 C_B - 0.2862 C_M - 0.003467 B/T
+        + 0.3696 C_WP) + 2.38 A_BT / C_B."""
+        L, B, T = self.length, self.beam, self.draught
+        cb, cm, cwp = self.block_coefficient, self.midship_coefficient, self.waterplane_coefficient
+        return (L * (2 * T + B) * math.sqrt(cm) * (0.4530 + 0.4425 * cb - 0.2862 * cm - 0.003467 * B / T + 0.3696 * cwp)
+                + 2.38 * self.bulb_area / cb)
+
+    @property
+    def bare_hull_wetted_surface(self):
+        return self.wetted_surface if self.wetted_surface is not None else self.wetted_surface_regression()
+
+    def half_entrance_angle_regression(self):
+        """Holtrop-Mennen (1982): i_E = 1 + 89 exp{-(L/B)^0.80856 (1 - C_WP)^0.30484 (1 - C_P - 0.0225 lcb)^0.6367
+        (L_R/B)^0.34574 (100 V/L^3)^0.16302} [deg]."""
+        L, B = self.length, self.beam
+        cp, cwp, lcb = self.prismatic_coefficient, self.waterplane_coefficient, self.lcb_percent
+        e = ((L / B) ** 0.80856 * (1 - cwp) ** 0.30484 * (1 - cp - 0.0225 * lcb) ** 0.6367
+             * (self.run_length / B) ** 0.34574 * (100 * self.displacement_volume / L**3) ** 0.16302)
+        return 1.0 + 89.0 * math.exp(-e)
+
+    @property
+    def half_entrance_angle(self):
+        return (self.half_entrance_angle_deg if self.half_entrance_angle_deg is not None
+                else self.half_entrance_angle_regression())
+
+    def form_factor(self, version="1984"):
+        """1 + k1 of the bare hull, by the 1982 or the 1984 regression."""
+        L, B, T = self.length, self.beam, self.draught
+        cp, lcb = self.prismatic_coefficient, self.lcb_percent
+        if version == "1982":
+            t_l = T / L
+            c12 = t_l**0.2228446 if t_l > 0.05 else (48.20 * (t_l - 0.02) ** 2.078 + 0.479948 if t_l > 0.02
+                                                      else 0.479948)
+            c13 = 1.0 + 0.003 * self.stern_shape
+            return c13 * (0.93 + c12 * (B / self.run_length) ** 0.92497 * (0.95 - cp) ** -0.521448
+                          * (1 - cp + 0.0225 * lcb) ** 0.6906)
+        c14 = 1.0 + 0.011 * self.stern_shape
+        return 0.93 + 0.487118 * c14 * (B / L) ** 1.06806 * (T / L) ** 0.46106 * (L / self.run_length) ** 0.121563 \
+            * (L**3 / self.displacement_volume) ** 0.36486 * (1 - cp) ** -0.604247
+
+
+def holtrop_mennen(p: ResistanceParticulars, speed, version="1984", g=GRAVITY):
+    """Calm-water resistance components [N] of a hull at ``speed`` [m/s] (dict; also the coefficients used)."""
+    if version not in VERSIONS:
+        raise ValueError(f"version = {version!r}: expected one of {', '.join(VERSIONS)}")
+    if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
+        raise ValueError(f"speed = {speed!r}: expected a forward speed > 0 m/s")
+    L, B, T, V = p.length, p.beam, p.draught, p.displacement_volume
+    TF = p.draught_fore if p.draught_fore is not None else T
+    rho, U = p.rho, float(speed)
+    q = 0.5 * rho * U**2
+    fn = U / math.sqrt(g * L)
+    if fn > 0.4:
+        raise ValueError(f"speed = {speed:.4g} m/s: Fn = {fn:.3f}; the wave-resistance formulas implemented are "
+                         "those for Fn <= 0.4 (displacement ships)")
+    cb, cp, cm, cwp, lcb = p.block_coefficient, p.prismatic_coefficient, p.midship_coefficient, \
+        p.waterplane_coefficient, p.lcb_percent
+    S = p.bare_hull_wetted_surface
+    re = U * L / p.kinematic_viscosity
+    cf = ittc57_friction_coefficient(re)
+    r_f = q * S * cf
+    k1 = p.form_factor(version)
+    r_app = q * p.appendage_area * p.appendage_form_factor * cf
+
+    # wave resistance, Fn <= 0.4
+    ie = p.half_entrance_angle
+    bl = B / L
+    c7 = 0.229577 * bl ** (1 / 3) if bl < 0.11 else (bl if bl <= 0.25 else 0.5 - 0.0625 / bl)
+    c1 = 2223105.0 * c7**3.78613 * (T / B) ** 1.07961 * (90.0 - ie) ** -1.37565
+    abt, hb = p.bulb_area, p.bulb_centre_height
+    c3 = 0.56 * abt**1.5 / (B * T * (0.31 * math.sqrt(abt) + TF - hb)) if abt > 0 else 0.0
+    c2 = math.exp(-1.89 * math.sqrt(c3))
+    c5 = 1.0 - 0.8 * p.transom_area / (B * T * cm)
+    c16 = 8.07981 * cp - 13.8673 * cp**2 + 6.984388 * cp**3 if cp < 0.8 else 1.73014 - 0.7067 * cp
+    m1 = 0.0140407 * L / T - 1.75254 * V ** (1 / 3) / L - 4.79323 * bl - c16
+    slenderness = L**3 / V
+    if slenderness < 512:
+        c15 = -1.69385
+    elif slenderness < 1727:
+        c15 = -1.69385 + (L / V ** (1 / 3) - 8.0) / 2.36
+    else:
+        c15 = 0.0
+    lam = 1.446 * cp - 0.03 * L / B if L / B < 12 else 1.446 * cp - 0.36
+    d = -0.9
+    if version == "1982":
+        m_second = c15 * cp**2 * math.exp(-0.1 * fn**-2)
+    else:
+        m_second = 0.4 * c15 * math.exp(-0.034 * fn**-3.29)
+    r_w = c1 * c2 * c5 * V * rho * g * math.exp(m1 * fn**d + m_second * math.cos(lam * fn**-2))
+
+    # bulbous bow near the surface
+    if abt > 0:
+        pb = 0.56 * math.sqrt(abt) / (TF - 1.5 * hb)
+        fni = U / math.sqrt(g * (TF - hb - 0.25 * math.sqrt(abt)) + 0.15 * U**2)
+        r_b = 0.11 * math.exp(-3.0 * pb**-2) * fni**3 * abt**1.5 * rho * g / (1 + fni**2)
+    else:
+        r_b = 0.0
+    # immersed transom
+    if p.transom_area > 0:
+        fnt = U / math.sqrt(2 * g * p.transom_area / (B + B * cwp))
+        c6 = 0.2 * (1 - 0.2 * fnt) if fnt < 5 else 0.0
+        r_tr = q * p.transom_area * c6
+    else:
+        r_tr = 0.0
+    # model-ship correlation allowance
+    c4 = min(TF / L, 0.04)
+    ca = 0.006 * (L + 100.0) ** -0.16 - 0.00205 + 0.003 * math.sqrt(L / 7.5) * cb**4 * c2 * (0.04 - c4)
+    r_a = q * S * ca
+    total = r_f * k1 + r_app + r_w + r_b + r_tr + r_a
+    return {"total_N": total, "friction_N": r_f, "form_factor": k1, "viscous_N": r_f * k1,
+            "appendages_N": r_app, "wave_N": r_w, "bulb_N": r_b, "transom_N": r_tr, "correlation_N": r_a,
+            "froude_number": fn, "reynolds_number": re, "friction_coefficient": cf, "correlation_allowance": ca,
+            "wetted_surface_m2": S, "half_entrance_angle_deg": ie, "block_coefficient": cb,
+            "prismatic_coefficient": cp, "run_length_m": p.run_length, "c1": c1, "c2": c2, "c5": c5, "c7": c7,
+            "c15": c15, "c16": c16, "m1": m1, "lambda": lam, "version": version}
+
+
+def particulars_dict(p: ResistanceParticulars):
+    return asdict(p)

@@ -1,0 +1,119 @@
+"""What the foil is worth: the ship's resistance in a sea, with and without the foil, and the power saved.
+
+Definitions (docs/hull_pipeline.md, "The balance"):
+
+    R_calm         calm-water resistance, Holtrop-Mennen (1984 version by default)
+    R_aw           mean added resistance in the sea, 2 int S(w) R_aw(w)/zeta_a^2 dw (Gerritsma-Beukelman),
+                   from the frequency-domain RAOs without and with the foil (linear lift, the paper's law)
+    thrust share   T / (R_calm + R_aw,with)
+    saving         (T + R_aw,without - R_aw,with - P_actuator/U) / (R_calm + R_aw,without)
+
+Assumptions: the speed is held (no surge, no speed loss), the foil's thrust and the propeller's thrust
+add with no interaction (thrust deduction and wake not modelled), propulsive efficiency the same with and
+without the foil (so a share of resistance is a share of delivered power), the actuator's power is
+counted against the foil at the same efficiency, R_aw is second order in the wave amplitude (linear
+RAOs; the foil's own radiation and its drag are in its thrust, not in R_aw).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+from dataclasses import asdict
+
+import numpy as np
+
+from .added_resistance import gerritsma_beukelman
+from .calm_water_resistance import ResistanceParticulars, holtrop_mennen
+
+#: The paper's ship (Belibassakis 2015; DESIGN.md): wetted surface 380 m^2 as published (the mesh's own is
+#: reported beside it in the docs).
+PAPER_WETTED_SURFACE_M2 = 380.0
+
+
+def particulars_from_hull(hull, wetted_surface=None) -> ResistanceParticulars:
+    """Holtrop-Mennen particulars from a hull's mesh: L, B, T, volume, LCB, C_M (the strip at midship),
+    C_WP, and the wetted surface of the mesh unless given.  No bulb, no transom, no appendages,
+    normal stern (C_stern = 0); the half angle of entrance from the method's regression."""
+    from .added_resistance import section_geometry
+
+    h = hull.hydrostatics()
+    edges, strip, areas, centres, normals = section_geometry(hull)
+    i = int(np.clip(np.searchsorted(edges, 0.0) - 1, 0, edges.size - 2))
+    in_strip = strip == i
+    dx = edges[i + 1] - edges[i]
+    midship_area = float(np.sum(centres[in_strip, 2] * normals[in_strip, 2] * areas[in_strip])) / dx
+    wetted = float(np.sum(areas)) if wetted_surface is None else float(wetted_surface)
+    return ResistanceParticulars(
+        length=hull.length, beam=hull.beam, draught=hull.draught, displacement_volume=h["displacement_volume_m3"],
+        lcb_percent=100.0 * h["lcb_m"] / hull.length,
+        midship_coefficient=min(midship_area / (hull.beam * hull.draught), 1.0),
+        waterplane_coefficient=h["waterplane_area_m2"] / (hull.length * hull.beam), wetted_surface=wetted,
+        rho=hull.rho)
+
+
+@functools.lru_cache(maxsize=4)
+def builtin_particulars(name) -> ResistanceParticulars:
+    from .hull_geometry import load_hull
+
+    hull = load_hull(name)
+    return particulars_from_hull(hull, PAPER_WETTED_SURFACE_M2 if name == "paper_ship" else None)
+
+
+def particulars_from_database(db) -> ResistanceParticulars | None:
+    """The particulars a database carries (``flapfoil hydro build`` writes them), else a built-in hull's."""
+    text = db.dataset.attrs.get("resistance_particulars")
+    if text:
+        return ResistanceParticulars(**json.loads(text))
+    name = db.hull_name
+    from .hull_geometry import BUILTIN_HULLS
+
+    return builtin_particulars(name) if name in BUILTIN_HULLS else None
+
+
+def particulars_json(p: ResistanceParticulars) -> str:
+    return json.dumps(asdict(p))
+
+
+def mean_in_sea(components, r_aw_per_a2):
+    """2 int S R_aw/zeta^2 dw on the sea's own components: sum a_i^2 R_aw(w_i)/zeta^2."""
+    return float(np.sum(components.amplitude**2 * r_aw_per_a2))
+
+
+def added_resistance_in_sea(db, sections, speed, components, wing=None, feathering=0.5):
+    """(R_aw without the wing, R_aw with it or None) [N] in the sea given by ``components``, with the RAOs
+    (complex heave and pitch at the components' frequencies) used."""
+    from .coupled_frequency_domain import coupled_raos
+    from .seakeeping import response_amplitude_operators
+
+    x_r = db.rotation_centre[0]
+    bare = response_amplitude_operators(db, speed, components.omega)
+    r_bare = gerritsma_beukelman(sections, components.omega, bare.heave.values, bare.pitch.values, speed, x_r)
+    out = {"without": (mean_in_sea(components, r_bare), bare)}
+    if wing is not None:
+        ww = coupled_raos(db, wing, feathering, components.omega)
+        r_wing = gerritsma_beukelman(sections, components.omega, ww.heave.values, ww.pitch.values, speed, x_r)
+        out["with"] = (mean_in_sea(components, r_wing), ww)
+    return out
+
+
+def balance(calm_water_resistance, added_without, added_with, mean_thrust, mean_actuator_power, speed):
+    """Thrust share and effective power saving fraction (module docstring); None where an input is missing."""
+    if calm_water_resistance is None or added_without is None:
+        return {"thrust_share_of_resistance": None, "effective_power_saving_fraction": None}
+    if added_with is None or mean_thrust is None:
+        return {"thrust_share_of_resistance": 0.0, "effective_power_saving_fraction": 0.0}
+    p_act = mean_actuator_power or 0.0
+    return {
+        "thrust_share_of_resistance": mean_thrust / (calm_water_resistance + added_with),
+        "effective_power_saving_fraction": (mean_thrust + added_without - added_with - p_act / speed)
+        / (calm_water_resistance + added_without),
+    }
+
+
+def calm_water_resistance(particulars, speed, version="1984"):
+    if particulars is None:
+        return None
+    return holtrop_mennen(particulars, speed, version)["total_N"]
+

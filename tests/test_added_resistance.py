@@ -1,0 +1,164 @@
+"""Added resistance (Gerritsma-Beukelman on 3-D strips, Maruo far field), Holtrop-Mennen, seakeeping criteria."""
+
+import math
+
+import numpy as np
+import pytest
+
+from flapfoil.models.added_resistance import (compute_sections, gerritsma_beukelman, maruo_zero_speed,
+                                              mean_added_resistance)
+from flapfoil.models.calm_water_resistance import ResistanceParticulars, holtrop_mennen, ittc57_friction_coefficient
+from flapfoil.models.constants import GRAVITY, KNOT
+from flapfoil.models.hull_geometry import wigley_hull
+from flapfoil.models.hydrodynamic_database import HydrodynamicDatabase, build_database
+from flapfoil.models.seakeeping import response_amplitude_operators
+from flapfoil.models.seakeeping_criteria import minimum_bow_height_icll1966, nordforsk_limit, seakeeping_criteria
+from flapfoil.models.waves import WaveComponents
+
+L = 3.0
+FN02 = 0.2 * math.sqrt(GRAVITY * L)
+
+
+def omega_of(lambda_over_L):
+    return np.sqrt(2 * math.pi * GRAVITY / (np.asarray(lambda_over_L, dtype=float) * L))
+
+
+@pytest.fixture(scope="module")
+def wigley():
+    return wigley_hull("III", n_length=16, n_depth=4)
+
+
+@pytest.fixture(scope="module")
+def case(wigley):
+    """A coarse Wigley III at Fn 0.2: database and sections at the encounter frequencies of four wave lengths."""
+    lam = np.array([1.0, 1.5, 20.0, 40.0])
+    om = omega_of(lam)
+    we = om + om**2 / GRAVITY * FN02
+    sections = compute_sections(wigley, np.concatenate([om, we]))
+    db = HydrodynamicDatabase.from_capytaine_dataset(build_database(wigley, om, [0.0, FN02], progress=False))
+    return lam, om, sections, db
+
+
+def test_strips_add_up_to_the_3d_heave_added_mass_and_damping(case):
+    lam, om, sections, db = case
+    we0, A, B = db.radiation(0.0)
+    a, b = sections.at(we0)
+    np.testing.assert_allclose((a * sections.dx).sum(1), A[:, 0, 0], rtol=1e-9)
+    np.testing.assert_allclose((b * sections.dx).sum(1), B[:, 0, 0], rtol=1e-9)
+
+
+def test_radiated_energy_of_pure_heave_is_the_3d_damping_power(case, wigley):
+    # GB's integral without the wave and at zero speed is k/w times the power 1/2 w^2 B33 |xi3|^2
+    lam, om, sections, db = case
+    _, _, B = db.radiation(0.0)
+    r = gerritsma_beukelman(sections, om, np.ones(om.size), np.zeros(om.size), 0.0, wigley.x_r, wave=False)
+    k = om**2 / GRAVITY
+    np.testing.assert_allclose(r, k / om * 0.5 * om**2 * B[:, 0, 0], rtol=1e-6)
+
+
+def test_a_hull_that_does_not_move_radiates_nothing_of_its_own(case, wigley):
+    lam, om, sections, db = case
+    zero = np.zeros(om.size, dtype=complex)
+    assert np.all(gerritsma_beukelman(sections, om, zero, zero, FN02, wigley.x_r, wave=False) == 0.0)
+    # held fixed in the waves, the water still moves past it: the full method then gives resistance
+    assert np.all(gerritsma_beukelman(sections, om[:2], zero[:2], zero[:2], FN02, wigley.x_r) > 0)
+
+
+def test_added_resistance_vanishes_in_long_waves(case, wigley):
+    lam, om, sections, db = case
+    rao = response_amplitude_operators(db, FN02, om, length=L)
+    r = gerritsma_beukelman(sections, om, rao.heave.values, rao.pitch.values, FN02, db.rotation_centre[0])
+    nd = r / (wigley.rho * GRAVITY * wigley.beam**2 / L)
+    assert nd[0] > 1.0  # near the peak
+    assert nd[2] < 1e-2 * nd[0] and nd[3] < nd[2]  # lambda/L = 20, 40: the hull follows the wave
+
+
+def test_mean_added_resistance_in_a_sea_is_the_sum_over_components():
+    w = np.array([0.5, 0.8])
+    comps = WaveComponents(w, [1.0, 2.0], [0.0, 1.0], [0.1, 0.1])
+    assert mean_added_resistance(w, np.array([3.0, 5.0]), comps) == pytest.approx(1.0 * 3.0 + 4.0 * 5.0)
+
+
+def test_kochin_far_field_power_is_the_radiation_damping(wigley):
+    # Maruo's formula rests on dP/dtheta = 2 pi rho w k |H|^2; for a heave radiation problem the total is
+    # 1/2 w^2 B33 (energy conservation between the near-field pressure and the far field)
+    import capytaine as cpt
+    from capytaine.post_pro.kochin import compute_kochin
+
+    from flapfoil.models.hydrodynamic_database import _body_with_lid
+
+    w = 4.0
+    k = w * w / GRAVITY
+    r = cpt.BEMSolver().solve(cpt.RadiationProblem(body=_body_with_lid(wigley), omega=w, radiating_dof="Heave",
+                                                   rho=wigley.rho), keep_details=True)
+    theta = np.linspace(0, 2 * np.pi, 361)
+    far = 2 * np.pi * wigley.rho * w * k * np.trapezoid(np.abs(compute_kochin(r, theta)) ** 2, theta)
+    assert far == pytest.approx(0.5 * w * w * r.radiation_damping["Heave"], rel=0.06)
+
+
+def test_maruo_and_gerritsma_beukelman_at_zero_speed_both_vanish_in_long_waves(wigley):
+    om = omega_of([1.0, 10.0])
+    maruo, h3, h5 = maruo_zero_speed(wigley, om)
+    assert maruo[0] > 0 and maruo[1] < 1e-2 * maruo[0]
+    assert abs(h3[1]) == pytest.approx(1.0, abs=0.05)
+
+
+# --- Holtrop-Mennen ---------------------------------------------------------------------------------------
+
+#: Holtrop & Mennen (1982), "An approximate power prediction method", International Shipbuilding Progress
+#: 29 (335), worked example: L_WL 205 m, B 32 m, T 10 m, volume 37 500 m^3, lcb -0.75 % L, A_BT 20 m^2,
+#: h_B 4 m, C_M 0.98, C_WP 0.75, A_T 16 m^2, S_APP 50 m^2 with 1 + k2 = 1.5, C_stern = 10, 25 kn.
+HM1982_EXAMPLE = ResistanceParticulars(length=205.0, beam=32.0, draught=10.0, displacement_volume=37500.0,
+                                       lcb_percent=-0.75, midship_coefficient=0.98, waterplane_coefficient=0.75,
+                                       bulb_area=20.0, bulb_centre_height=4.0, transom_area=16.0, stern_shape=10.0,
+                                       appendage_area=50.0, appendage_form_factor=1.5)
+
+
+def test_holtrop_mennen_reproduces_the_1982_worked_example():
+    r = holtrop_mennen(HM1982_EXAMPLE, 25 * KNOT, version="1982")
+    assert r["wetted_surface_m2"] == pytest.approx(7381.45, rel=0.02)
+    assert r["friction_N"] == pytest.approx(869.63e3, rel=0.02)
+    assert r["form_factor"] == pytest.approx(1.156, rel=0.02)
+    assert r["wave_N"] == pytest.approx(557.11e3, rel=0.02)
+    assert r["total_N"] == pytest.approx(1793.26e3, rel=0.02)
+
+
+def test_holtrop_mennen_internal_consistency():
+    assert ittc57_friction_coefficient(1e7) == pytest.approx(0.075 / 25.0, rel=1e-12)
+    r82 = holtrop_mennen(HM1982_EXAMPLE, 25 * KNOT, version="1982")
+    r84 = holtrop_mennen(HM1982_EXAMPLE, 25 * KNOT, version="1984")
+    # the versions share friction, appendages, bulb, transom and correlation; they differ in 1+k1 and R_W
+    for key in ("friction_N", "appendages_N", "bulb_N", "transom_N", "correlation_N"):
+        assert r84[key] == r82[key]
+    parts = r84["viscous_N"] + r84["appendages_N"] + r84["wave_N"] + r84["bulb_N"] + r84["transom_N"] + r84["correlation_N"]
+    assert r84["total_N"] == pytest.approx(parts, rel=1e-12)
+    # wave resistance grows steeply with speed below the hump
+    assert holtrop_mennen(HM1982_EXAMPLE, 20 * KNOT)["wave_N"] < 0.6 * r84["wave_N"]
+    with pytest.raises(ValueError, match="Fn = 0.4"):
+        holtrop_mennen(HM1982_EXAMPLE, 40 * KNOT)
+
+
+# --- seakeeping criteria -----------------------------------------------------------------------------------
+
+def test_criteria_of_one_regular_component_are_the_closed_forms():
+    w, a, U, Lship = 0.8, 1.5, 5.0, 50.0
+    comps = WaveComponents([w], [a], [0.0], [0.0])
+    we = w + w * w / GRAVITY * U
+    heave, pitch = np.array([0.6 + 0.2j]), np.array([0.01 - 0.02j])
+    c = seakeeping_criteria(heave, pitch, comps, U, Lship, 2.8, 2.5, x_r=-0.3, bridge_x=5.0)
+    z_bow = heave - (20.0 + 0.3) * pitch
+    assert c["bow_vertical_acceleration_rms_m_s2"] == pytest.approx(we**2 * abs(z_bow[0]) * a / math.sqrt(2))
+    assert c["pitch_rms_deg"] == pytest.approx(math.degrees(abs(pitch[0]) * a / math.sqrt(2)))
+    k = w * w / GRAVITY
+    s_fp = abs(heave[0] - 25.3 * pitch[0] - np.exp(1j * k * 25.0)) * a
+    assert c["deck_wetness_probability"] == pytest.approx(math.exp(-2.5**2 / s_fp**2))
+    s_bow = abs(z_bow[0] - np.exp(1j * k * 20.0)) * a
+    v_th = 0.093 * math.sqrt(GRAVITY * Lship)
+    assert c["slamming_probability"] == pytest.approx(math.exp(-2.8**2 / s_bow**2 - v_th**2 / (we * s_bow) ** 2))
+
+
+def test_nordforsk_limits_and_the_load_line_bow_height():
+    assert nordforsk_limit("bow_vertical_acceleration_rms_g", 50.0) == 0.275
+    assert nordforsk_limit("slamming_probability", 200.0) == pytest.approx(0.02)
+    assert minimum_bow_height_icll1966(50.0, 0.533) == pytest.approx(56 * 50 * 0.9 / 1000)
+    assert minimum_bow_height_icll1966(100.0, 0.80) == pytest.approx(56 * 100 * 0.8 * 1.36 / 1.48 / 1000)
