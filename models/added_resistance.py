@@ -228,11 +228,12 @@ def relative_vertical_velocity(sections: HullSections, omega, heave, pitch, spee
 
 
 def gerritsma_beukelman(sections: HullSections, omega, heave, pitch, speed, x_r=0.0, *, wave=True, smith=True,
-                        g=GRAVITY):
+                        speed_term=True, g=GRAVITY):
     """Added resistance R_aw / zeta_a^2 [N/m^2] in regular head waves, per wave frequency ``omega``.
 
     heave, pitch: complex RAOs (e^{+iwt}, per metre of wave amplitude at midship) at ``omega``.
-    wave=False keeps only the radiated-energy term of the ship's own motions (zero when it does not move).
+    wave=False keeps only the radiated-energy term of the ship's own motions (zero when it does not move);
+    smith=False drops the Smith correction; speed_term=False drops -U da'/dx from b* (variants for the docs).
     """
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     k = omega**2 / g
@@ -246,7 +247,7 @@ def gerritsma_beukelman(sections: HullSections, omega, heave, pitch, speed, x_r=
     a_p, b_p = np.pad(a, pad), np.pad(b, pad)
     v2_p = np.pad(v2, pad, mode="edge")
     dadx = np.gradient(a_p, xs, axis=1)
-    integrand = (b_p - speed * dadx) * v2_p
+    integrand = (b_p - (speed if speed_term else 0.0) * dadx) * v2_p
     return k / (2.0 * we) * np.trapezoid(integrand, xs, axis=1)
 
 
@@ -322,3 +323,17 @@ def maruo_zero_speed(hull, omegas, theta_points=181, lid=True, with_power=False,
     if with_power:
         return np.array(out), np.array(h3), np.array(h5), np.array(power)
     return np.array(out), np.array(h3), np.array(h5)
+
+
+def complex_amplitudes_from_time_series(t, y, omega_e):
+    """Least-squares complex amplitudes c_j of y(t) = Re sum_j c_j e^{i w_e,j t} (+ a mean), e^{+iwt}.
+
+    The time-domain check: the co-simulated heave and pitch projected on the sea's own encounter
+    frequencies give RAOs (divide by the components' complex amplitudes) for the same R_aw formula."""
+    t = np.asarray(t, dtype=float)
+    we = np.atleast_1d(np.asarray(omega_e, dtype=float))
+    phase = np.outer(t, we)
+    basis = np.hstack([np.cos(phase), -np.sin(phase), np.ones((t.size, 1))])
+    coef, *_ = np.linalg.lstsq(basis, np.asarray(y, dtype=float), rcond=None)
+    n = we.size
+    return coef[:n] + 1j * coef[n:2 * n]

@@ -62,14 +62,15 @@ def builtin_particulars(name) -> ResistanceParticulars:
 
 
 def particulars_from_database(db) -> ResistanceParticulars | None:
-    """The particulars a database carries (``flapfoil hydro build`` writes them), else a built-in hull's."""
-    text = db.dataset.attrs.get("resistance_particulars")
-    if text:
-        return ResistanceParticulars(**json.loads(text))
-    name = db.hull_name
+    """A built-in hull's particulars (the paper's S_wet for its ship), else those the database carries
+    (``flapfoil hydro build`` writes them from the mesh), else None."""
     from .hull_geometry import BUILTIN_HULLS
 
-    return builtin_particulars(name) if name in BUILTIN_HULLS else None
+    name = db.hull_name
+    if name in BUILTIN_HULLS:
+        return builtin_particulars(name)
+    text = db.dataset.attrs.get("resistance_particulars")
+    return ResistanceParticulars(**json.loads(text)) if text else None
 
 
 def particulars_json(p: ResistanceParticulars) -> str:

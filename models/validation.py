@@ -34,13 +34,17 @@ def shared_data_dir() -> Path:
     return beside_checkout if beside_checkout.is_dir() else Path.cwd().parent / "shared" / "data"
 
 
-def read_table(name, data_dir=None):
+def published_lines(name, data_dir=None):
+    """The data lines (header first, no comments) of a published-data CSV."""
     path = Path(data_dir or shared_data_dir()) / name
     if not path.is_file():
         raise FileNotFoundError(f"published data {str(path)!r}: not found")
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    return [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+
+
+def read_table(name, data_dir=None):
     rows = []
-    for row in csv.DictReader(lines):
+    for row in csv.DictReader(published_lines(name, data_dir)):
         rows.append({k: (float(v) if k != "model" else v) for k, v in row.items()})
     return rows
 
@@ -131,11 +135,13 @@ def markdown_tables(results) -> str:
 
 
 def wigley_added_resistance(n_length=24, n_depth=6, n_omega=16, data_dir=None, models=("I", "II", "III", "IV"),
-                            progress=False):
+                            progress=False, with_variants=True):
     """Gerritsma-Beukelman R_aw of Wigley I-IV at Fn 0.2 against Journee's measured peaks (Table 8 peaks).
 
     The BEM problems are solved at ``n_omega`` wave frequencies (lambda/L 0.5 to 2.5); the coefficients
     are interpolated to 201 wave lengths, as ``flapfoil rao`` does, so that the narrow peak is resolved.
+    Variants (peak values only): no Smith correction, no -U da'/dx speed term, and the RAOs of Capytaine's
+    forward-speed treatment instead of the strip-theory one.
     Returns {'peaks': rows per model, 'curves': {model: (lambda_over_L, R_aw nd)}}.
     """
     from .added_resistance import compute_sections, gerritsma_beukelman, nondimensional_added_resistance
@@ -147,24 +153,29 @@ def wigley_added_resistance(n_length=24, n_depth=6, n_omega=16, data_dir=None, m
     fine_lam = np.linspace(0.5, 2.5, 201)
     fine = _omega_of(fine_lam)
     out = {"peaks": [], "curves": {}, "mesh": f"{n_length} x {n_depth} panels per side"}
+    variants = (("GB, no Smith correction", "strip", {"smith": False}),
+                ("GB, no -U da'/dx", "strip", {"speed_term": False}),
+                ("GB on Capytaine forward-speed RAOs", "capytaine", {}))
     for model in models:
         hull = wigley_hull(model, n_length=n_length, n_depth=n_depth)
         sections = compute_sections(hull, omegas + omegas**2 / GRAVITY * U, progress=progress)
-        db = HydrodynamicDatabase.from_capytaine_dataset(
-            build_database(hull, omegas, [U], treatment="strip", progress=progress))
-        rao = response_amplitude_operators(db, U, fine, length=L)
+        dbs = {tr: HydrodynamicDatabase.from_capytaine_dataset(
+            build_database(hull, omegas, [0.0, U], treatment=tr, progress=progress))  # (a lone forward speed
+            # with treatment capytaine loses encounter_omega in build_database: a zero speed beside it avoids that)
+            for tr in (("strip", "capytaine") if with_variants else ("strip",))}
         nd = {}
-        for label, kwargs in (("GB", {}), ("GB, no Smith correction", {"smith": False})):
-            r = gerritsma_beukelman(sections, fine, rao.heave.values, rao.pitch.values, U, db.rotation_centre[0],
+        for label, tr, kwargs in (("GB", "strip", {}),) + (variants if with_variants else ()):
+            rao = response_amplitude_operators(dbs[tr], U, fine, length=L)
+            r = gerritsma_beukelman(sections, fine, rao.heave.values, rao.pitch.values, U, dbs[tr].rotation_centre[0],
                                     **kwargs)
             nd[label] = nondimensional_added_resistance(r, hull.rho, hull.beam, L)
         curve = nd["GB"]
         i = int(np.argmax(curve))
         out["curves"][model] = (fine_lam, curve)
-        out["peaks"].append({"model": model, "measured_peak": measured.get(model, float("nan")),
-                             "computed_peak": float(curve[i]), "lambda_over_L_at_peak": float(fine_lam[i]),
-                             "error": float(curve[i] / measured.get(model, float("nan")) - 1),
-                             "computed_peak_no_smith": float(np.max(nd["GB, no Smith correction"]))})
+        m = measured.get(model, float("nan"))
+        out["peaks"].append({"model": model, "measured_peak": m, "computed_peak": float(curve[i]),
+                             "lambda_over_L_at_peak": float(fine_lam[i]), "error": float(curve[i] / m - 1),
+                             "variants": {label: float(np.max(v)) for label, v in nd.items() if label != "GB"}})
     return out
 
 
@@ -189,12 +200,14 @@ def zero_speed_added_resistance_methods(model="III", n_length=24, n_depth=6, lam
 def added_resistance_markdown(peaks=None, zero=None) -> str:
     lines = []
     if peaks is not None:
+        labels = list(peaks["peaks"][0]["variants"]) if peaks["peaks"] else []
         lines += [f"### Wigley I-IV, Fn = 0.2: peak R_aw/(rho g zeta^2 B^2/L) ({peaks['mesh']})", "",
-                  "| model | measured peak | GB peak | lambda/L at peak | error | GB peak, no Smith correction |",
-                  "|---|---|---|---|---|---|"]
+                  "| model | measured peak | GB peak | lambda/L at peak | error | " + " | ".join(labels) + " |",
+                  "|---|---|---|---|---|" + "---|" * len(labels)]
         for r in peaks["peaks"]:
             lines.append(f"| {r['model']} | {r['measured_peak']:.1f} | {r['computed_peak']:.2f} | "
-                         f"{r['lambda_over_L_at_peak']:.2f} | {100 * r['error']:+.0f} % | {r['computed_peak_no_smith']:.2f} |")
+                         f"{r['lambda_over_L_at_peak']:.2f} | {100 * r['error']:+.0f} % | "
+                         + " | ".join(f"{r['variants'][k]:.2f}" for k in labels) + " |")
     if zero is not None:
         lines += ["", f"### Wigley {zero[0]['model']}, Fn = 0: two methods, R_aw/(rho g zeta^2 B^2/L)", "",
                   "| lambda/L | heave RAO | pitch RAO/k | Gerritsma-Beukelman | Maruo (far field) | far-field power k P/w |",

@@ -144,7 +144,38 @@ def cmd_rao(args):
     print(f"wrote {png} and {csv}")
     if args.wing:
         _print_sea_statistics(db, chosen, args)
+        _added_resistance_with_and_without_wing(db, hull, raos, overlay, out)
     return 0
+
+
+def _added_resistance_with_and_without_wing(db, hull, raos, overlay, out):
+    """R_aw/(rho g zeta^2 B^2/L) against lambda/L, without and with the wing: PNG and CSV."""
+    from flapfoil.models.added_resistance import added_resistance_rao, load_sections, sections_path_for
+    from flapfoil.models.hydrodynamic_database import default_database_path
+
+    from .plots import plot_added_resistance
+
+    path = sections_path_for(hull.name, db.source or default_database_path(hull.name))
+    try:
+        sections = load_sections(path)
+    except FileNotFoundError as err:
+        print(f"no added-resistance plot: {err}")
+        return
+    scale = hull.rho * 9.81 * hull.beam**2 / hull.length
+    curves = []
+    for bare, wing in zip(raos, overlay):
+        U = bare.attrs["forward_speed_m_s"]
+        curves.append((bare, added_resistance_rao(db, sections, U, None, bare) / scale,
+                       added_resistance_rao(db, sections, U, None, wing) / scale))
+    png = plot_added_resistance(curves, out / "added_resistance.png",
+                                title=f"{hull.name}: added resistance in head waves (Gerritsma-Beukelman), "
+                                      "dashed: with the wing")
+    rows = ["froude_number,speed_m_s,omega_rad_s,lambda_over_L,raw_nd_without_wing,raw_nd_with_wing"]
+    for r, a, b in curves:
+        rows += [f"{r.attrs['froude_number']:.6g},{r.attrs['forward_speed_m_s']:.6g},{w:.6g},{lam:.6g},{x:.6g},{y:.6g}"
+                 for w, lam, x, y in zip(r.omega.values, r.lambda_over_L.values, a, b)]
+    (out / "added_resistance.csv").write_text("\n".join(rows) + "\n")
+    print(f"wrote {png} and {out / 'added_resistance.csv'}")
 
 
 def _paper_wing(db, speed, unsteady=False):
@@ -381,6 +412,10 @@ SUMMARY_KEYS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max_N
                 "pitch_significant_without_wing_rad", "alpha_rms_rad", "stall_time_fraction",
                 "alpha_beyond_naca0012_stall_fraction",
                 "mean_actuator_power_W", "wall_time_s", "realtime_factor")
+
+from .results import BALANCE_KEYS  # noqa: E402  the resistance balance and the seakeeping criteria
+
+SUMMARY_KEYS += BALANCE_KEYS
 
 
 def _print_summary(summary):

@@ -45,6 +45,36 @@ def plot_raos(raos, path, title="", overlay=None, overlay_label="with wing"):
     return Path(path)
 
 
+def plot_added_resistance(curves, path, title=""):
+    """R_aw/(rho g zeta^2 B^2/L) against lambda/L: solid without the wing, dashed with it, one colour per speed.
+
+    curves: list of (RAO dataset, R_aw nd without, R_aw nd with)."""
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for n, (r, bare, wing) in enumerate(curves):
+        c = colours[n % len(colours)]
+        lam = r.lambda_over_L.values
+        keep = (lam >= 0.4) & (lam <= 3.2)
+        ax.plot(lam[keep], bare[keep], color=c, label=f"Fn = {r.attrs['froude_number']:.3f}")
+        ax.plot(lam[keep], wing[keep], "--", color=c, label=f"Fn = {r.attrs['froude_number']:.3f}, with wing")
+    ax.set_xlabel(r"$\lambda/L$")
+    ax.set_ylabel(r"$R_{aw} / (\rho g \zeta_a^2 B^2/L)$")
+    ax.set_xlim(0.4, 3.2)
+    ax.set_ylim(bottom=0)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=9)
+    return _save_figure(fig, path, 120)
+
+
+def _save_figure(fig, path, dpi):
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi, format="png")
+    plt.close(fig)
+    return Path(path)
+
+
 def plot_radiation_fit(fit, omega_e, added_mass, damping, path):
     """Fitted vs BEM A(w_e) and B(w_e), the four heave-pitch entries (DESIGN.md: the state-space fit)."""
     import numpy as np
@@ -224,3 +254,33 @@ def plot_sweep(ds, sweep, path):
     fig.suptitle(f"sweep {sweep.name}")
     fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
+
+
+def plot_benefit_map(ds, states, annual, path, title=""):
+    """Contours of the effective power saving fraction over Hs x Tp, one panel per speed; the sea states
+    used for the annual mean marked with their occurrence."""
+    import numpy as np
+
+    speeds = list(ds["ship__speed_kn"].values) if "ship__speed_kn" in ds.dims else [None]
+    fig, axes = plt.subplots(1, len(speeds), figsize=(5.2 * len(speeds), 4.4), constrained_layout=True, squeeze=False)
+    for ax, kn, a in zip(axes[0], speeds, annual):
+        da = ds["effective_power_saving_fraction"]
+        if kn is not None:
+            da = da.sel(ship__speed_kn=kn)
+        da = da.transpose("sea__hs", "sea__tp")
+        tp, hs = da["sea__tp"].values, da["sea__hs"].values
+        cs = ax.contourf(tp, hs, 100 * da.values, levels=12, cmap="viridis")
+        ax.contour(tp, hs, 100 * da.values, levels=cs.levels, colors="k", linewidths=0.4)
+        fig.colorbar(cs, ax=ax, label="effective power saving [%]")
+        for s in states:
+            ax.plot(s["tp"], s["hs"], "wo", ms=4, mec="k")
+            ax.annotate(f"SS{s['sea_state']} {100 * s['probability']:.1f}%", (s["tp"], s["hs"]), fontsize=7,
+                        xytext=(3, 3), textcoords="offset points", color="w")
+        head = "" if kn is None else f"{kn:g} kn: "
+        mean = a.get("occurrence_weighted_mean_saving")
+        ax.set_title(head + (f"annual mean {100 * mean:.1f} % (North Atlantic)" if mean is not None else ""), fontsize=9)
+        ax.set_xlabel("Tp [s]")
+        ax.set_ylabel("Hs [m]")
+    if title:
+        fig.suptitle(title)
+    return _save_figure(fig, path, 110)

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .results import BALANCE_KEYS
 from .scenario import ScenarioError, load_scenario
 
 SUMMARY_FIELDS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max_N", "heave_significant_m",
@@ -40,6 +41,7 @@ SUMMARY_FIELDS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max
                   "alpha_beyond_naca0012_stall_fraction", "mean_actuator_power_W",
                   "heave_significant_without_wing_m", "pitch_significant_without_wing_rad", "wall_time_s",
                   "realtime_factor")
+SUMMARY_FIELDS += BALANCE_KEYS  # the resistance balance and seakeeping criteria (results.py)
 
 
 class SweepError(ScenarioError):
@@ -293,3 +295,7 @@ def write_sweep(out, ds, summaries, sweep):
         from .plots import plot_sweep
 
         _atomic_write(out / "sweep.png", lambda p: plot_sweep(ds, sweep, p))
+    from .benefit import applies, write_benefit
+
+    if applies(ds):
+        write_benefit(out, ds, sweep)

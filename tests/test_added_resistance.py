@@ -162,3 +162,98 @@ def test_nordforsk_limits_and_the_load_line_bow_height():
     assert nordforsk_limit("slamming_probability", 200.0) == pytest.approx(0.02)
     assert minimum_bow_height_icll1966(50.0, 0.533) == pytest.approx(56 * 50 * 0.9 / 1000)
     assert minimum_bow_height_icll1966(100.0, 0.80) == pytest.approx(56 * 100 * 0.8 * 1.36 / 1.48 / 1000)
+
+
+# --- the time-domain check -----------------------------------------------------------------------------------
+
+@pytest.fixture()
+def fmu_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+
+
+def test_added_resistance_from_co_simulated_motions_matches_the_frequency_domain(fmu_cache):
+    # a small regular wave near the heave resonance, with the wing: the co-simulated heave and pitch, fitted
+    # at the encounter frequency, give the same Gerritsma-Beukelman R_aw as the coupled reference (10 %)
+    from pathlib import Path
+
+    from flapfoil.models.added_resistance import (added_resistance_rao, complex_amplitudes_from_time_series,
+                                                  load_sections, sections_path_for)
+    from flapfoil.models.coupled_frequency_domain import coupled_raos
+    from flapfoil.orchestrator.master import CoSimulation, sea_components
+    from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
+
+    scenarios = Path(__file__).resolve().parents[1] / "scenarios"
+    scenario = load_scenario(scenarios / "regular_wave.yaml", ["sea.height=0.2", "simulation.duration=160"])
+    db = check_against_hull(scenario)
+    sim = CoSimulation(scenario, db)
+    record = sim.run()
+    assert not record.failed, record.failed
+    comps = sea_components(scenario, sim.length)
+    sections = load_sections(sections_path_for("paper_ship", db.source))
+    we = comps.encounter_frequency(sim.speed)
+    keep = record.time >= 60.0
+    c = comps.complex_amplitudes()
+    td = {v: complex_amplitudes_from_time_series(record.time[keep], record.columns[f"hull.{v}"][keep], we) / c
+          for v in ("heave", "pitch")}
+    wing = sim.model_wing()
+    fd = coupled_raos(db, wing, scenario.controller.feathering, comps.omega)
+    r_fd = added_resistance_rao(db, sections, sim.speed, None, fd)
+    r_td = added_resistance_rao(db, sections, sim.speed, None, fd.assign(heave=("omega", td["heave"]),
+                                                                          pitch=("omega", td["pitch"])))
+    print("R_aw td, fd", r_td, r_fd)
+    assert r_td[0] == pytest.approx(r_fd[0], rel=0.10)
+    # and the wing's share: without it the added resistance is larger in this wave
+    assert added_resistance_rao(db, sections, sim.speed, comps.omega)[0] > r_fd[0]
+
+
+# --- the balance in summary.json, compare, and the benefit map ------------------------------------------------
+
+def test_paper_case_summary_carries_the_balance_and_the_criteria(fmu_cache, capsys):
+    from pathlib import Path
+
+    from flapfoil.orchestrator.cli import main
+    from flapfoil.orchestrator.results import BALANCE_KEYS
+    from flapfoil.orchestrator.run import run_scenario
+    from flapfoil.orchestrator.scenario import load_scenario
+
+    scenarios = Path(__file__).resolve().parents[1] / "scenarios"
+    s = run_scenario(load_scenario(scenarios / "paper_ss5_10p6kn.yaml", ["simulation.duration=60"]), write=False)[0]
+    assert all(isinstance(s[k], float) for k in BALANCE_KEYS), {k: s.get(k) for k in BALANCE_KEYS}
+    U = 10.6 * KNOT
+    expected = (s["mean_thrust_N"] + s["added_resistance_without_wing_N"] - s["added_resistance_N"]
+                - s["mean_actuator_power_W"] / U) / (s["calm_water_resistance_N"] + s["added_resistance_without_wing_N"])
+    assert s["effective_power_saving_fraction"] == pytest.approx(expected, rel=1e-6)
+    assert s["thrust_share_of_resistance"] == pytest.approx(
+        s["mean_thrust_N"] / (s["calm_water_resistance_N"] + s["added_resistance_N"]), rel=1e-9)
+    # the foil damps the motions: less added resistance, smaller accelerations at the bow
+    assert s["added_resistance_N"] < s["added_resistance_without_wing_N"]
+    assert s["bow_vertical_acceleration_rms_g"] < s["bow_vertical_acceleration_rms_without_wing_g"]
+    assert 0 < s["slamming_probability"] < s["slamming_probability_without_wing"] < 1
+    # calm water: no added resistance, the thrust against the calm-water resistance alone
+    calm = run_scenario(load_scenario(scenarios / "paper_ss5_10p6kn.yaml",
+                                      ["simulation.duration=30", "sea.kind=calm"]), write=False)[0]
+    assert calm["added_resistance_N"] == 0.0 and calm["calm_water_resistance_N"] == s["calm_water_resistance_N"]
+    main(["compare", str(scenarios / "paper_ss5_10p6kn_no_wing.yaml"), "--set", "simulation.duration=30", "--quiet"])
+    out = capsys.readouterr().out
+    assert "calm_water_resistance_N" in out and "slamming_probability_without_wing" in out
+
+
+def test_annual_mean_saving_weights_the_sea_states_by_occurrence():
+    import xarray as xr
+
+    from flapfoil.orchestrator.benefit import annual_mean_saving
+
+    hs, tp = [1.0, 3.0], [8.0, 12.0]
+    f = np.array([[0.1, 0.2], [0.3, 0.4]])
+    r = np.array([[10.0, 10.0], [30.0, 30.0]])
+    ds = xr.Dataset({"effective_power_saving_fraction": (("sea__hs", "sea__tp"), f),
+                     "calm_water_resistance_N": (("sea__hs", "sea__tp"), np.full((2, 2), 5.0)),
+                     "added_resistance_without_wing_N": (("sea__hs", "sea__tp"), r - 5.0)},
+                    coords={"sea__hs": hs, "sea__tp": tp})
+    states = [{"sea_state": "a", "hs": 1.0, "tp": 8.0, "probability": 0.75},
+              {"sea_state": "b", "hs": 3.0, "tp": 12.0, "probability": 0.25},
+              {"sea_state": "c", "hs": 9.0, "tp": 12.0, "probability": 0.1}]  # not on the grid: left out
+    a = annual_mean_saving(ds, states)[0]
+    assert a["occurrence_weighted_mean_saving"] == pytest.approx(0.75 * 0.1 + 0.25 * 0.4)
+    assert a["saved_share_of_propulsion_energy"] == pytest.approx((0.75 * 0.1 * 10 + 0.25 * 0.4 * 30) / (7.5 + 7.5))
+    assert a["sea_states"] == ["a", "b"] and a["occurrence_covered"] == pytest.approx(1.0)
