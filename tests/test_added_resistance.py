@@ -257,3 +257,16 @@ def test_annual_mean_saving_weights_the_sea_states_by_occurrence():
     assert a["occurrence_weighted_mean_saving"] == pytest.approx(0.75 * 0.1 + 0.25 * 0.4)
     assert a["saved_share_of_propulsion_energy"] == pytest.approx((0.75 * 0.1 * 10 + 0.25 * 0.4 * 30) / (7.5 + 7.5))
     assert a["sea_states"] == ["a", "b"] and a["occurrence_covered"] == pytest.approx(1.0)
+
+
+def test_rao_with_wing_plots_the_added_resistance_with_and_without_it(tmp_path, capsys):
+    from flapfoil.orchestrator.cli import main
+
+    assert main(["rao", "--wing", "--speeds-kn", "10.6", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "added_resistance.png").stat().st_size > 0
+    rows = (tmp_path / "added_resistance.csv").read_text().splitlines()
+    values = np.array([[float(v) for v in r.split(",")] for r in rows[1:]])
+    lam, bare, wing = values[:, 3], values[:, 4], values[:, 5]
+    peak = np.argmax(bare)
+    assert 0.5 < lam[peak] < 2.0 and wing[peak] < bare[peak]  # the foil lowers the peak
+    assert bare[np.argmax(lam)] < 0.1 * bare[peak]  # and it dies out in long waves
