@@ -68,6 +68,7 @@ class HullSections:
     rho: float
     length: float
     hull: str = ""
+    resistance_particulars: str = ""  # JSON of the hull's Holtrop-Mennen particulars from the same mesh
 
     @property
     def mean_draught(self):
@@ -92,7 +93,7 @@ class HullSections:
             coords={"omega": ("omega", self.omega, {"units": "rad/s", "long_name": "radiation frequency"}),
                     "x": ("x", self.x, {"units": "m", "long_name": "strip centre from midship, forward +"})},
             attrs={"format": SECTIONS_FORMAT, "hull": self.hull, "x_min_m": self.x_min, "x_max_m": self.x_max,
-                   "rho": self.rho, "length_m": self.length,
+                   "rho": self.rho, "length_m": self.length, "resistance_particulars": self.resistance_particulars,
                    "method": "Capytaine zero-speed heave radiation pressure integrated per strip of the 3-D mesh"})
 
     @classmethod
@@ -104,7 +105,8 @@ class HullSections:
                    ds.waterline_beam.values.astype(float), ds.section_area.values.astype(float),
                    ds.omega.values.astype(float), ds.sectional_added_mass.values.astype(float),
                    ds.sectional_damping.values.astype(float), float(ds.attrs["x_min_m"]), float(ds.attrs["x_max_m"]),
-                   float(ds.attrs["rho"]), float(ds.attrs["length_m"]), str(ds.attrs.get("hull", "")))
+                   float(ds.attrs["rho"]), float(ds.attrs["length_m"]), str(ds.attrs.get("hull", "")),
+                   str(ds.attrs.get("resistance_particulars", "")))
 
 
 def default_sections_path(hull_name: str) -> Path:
@@ -198,9 +200,11 @@ def compute_sections(hull, omegas, lid=True, progress=False) -> HullSections:
             bar.update(1)
     if bar is not None:
         bar.close()
+    from .resistance_balance import mesh_particulars_json
+
     return HullSections(0.5 * (edges[1:] + edges[:-1]), dx, np.clip(waterplane / dx, 0.0, None),
                         np.clip(volume / dx, 0.0, None), omegas, a, b, float(edges[0]), float(edges[-1]),
-                        float(hull.rho), float(hull.length), hull.name)
+                        float(hull.rho), float(hull.length), hull.name, mesh_particulars_json(hull))
 
 
 def default_section_frequencies(length, n=40):

@@ -240,13 +240,10 @@ def _with_metadata(ds, hull: Hull, treatment, g):
         "axes": "x forward, y port, z up; pitch positive bow down",
         "n_panels": int(hull.mesh.nb_faces),
     })
-    from .resistance_balance import particulars_from_hull, particulars_json
+    from .resistance_balance import mesh_particulars_json
 
     # what Holtrop-Mennen needs of the hull, from its mesh, for runs that know the hull only by this file
-    try:
-        ds.attrs["resistance_particulars"] = particulars_json(particulars_from_hull(hull))
-    except ValueError as err:  # not a ship-like hull (C_P >= 1, ...): no calm-water resistance for it
-        LOG.warning("hull %s: no Holtrop-Mennen particulars (%s)", hull.name, err)
+    ds.attrs["resistance_particulars"] = mesh_particulars_json(hull)
     return ds
 
 

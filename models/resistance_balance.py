@@ -20,7 +20,7 @@ from __future__ import annotations
 import functools
 import json
 import math
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 import numpy as np
 
@@ -53,24 +53,37 @@ def particulars_from_hull(hull, wetted_surface=None) -> ResistanceParticulars:
         rho=hull.rho)
 
 
+def mesh_particulars_json(hull) -> str:
+    """The particulars from the hull's mesh as JSON ('' for a hull they do not fit, C_P >= 1 and the like):
+    stored in its database and sections files, so that runs need not rebuild the mesh."""
+    try:
+        return particulars_json(particulars_from_hull(hull))
+    except ValueError:
+        return ""
+
+
 @functools.lru_cache(maxsize=4)
 def builtin_particulars(name) -> ResistanceParticulars:
     from .hull_geometry import load_hull
 
-    hull = load_hull(name)
-    return particulars_from_hull(hull, PAPER_WETTED_SURFACE_M2 if name == "paper_ship" else None)
+    return particulars_from_hull(load_hull(name))
 
 
-def particulars_from_database(db) -> ResistanceParticulars | None:
-    """A built-in hull's particulars (the paper's S_wet for its ship), else those the database carries
-    (``flapfoil hydro build`` writes them from the mesh), else None."""
+def hull_particulars(db, sections=None) -> ResistanceParticulars | None:
+    """The hull's particulars: stored with its sections or its database (from the mesh), else from a built-in
+    hull's mesh, else None; the paper's ship takes its published wetted surface."""
     from .hull_geometry import BUILTIN_HULLS
 
     name = db.hull_name
-    if name in BUILTIN_HULLS:
-        return builtin_particulars(name)
-    text = db.dataset.attrs.get("resistance_particulars")
-    return ResistanceParticulars(**json.loads(text)) if text else None
+    text = (sections.resistance_particulars if sections is not None else "") \
+        or db.dataset.attrs.get("resistance_particulars", "")
+    if text:
+        p = ResistanceParticulars(**json.loads(text))
+    elif name in BUILTIN_HULLS:
+        p = builtin_particulars(name)
+    else:
+        return None
+    return replace(p, wetted_surface=PAPER_WETTED_SURFACE_M2) if name == "paper_ship" else p
 
 
 def particulars_json(p: ResistanceParticulars) -> str:
@@ -82,21 +95,12 @@ def mean_in_sea(components, r_aw_per_a2):
     return float(np.sum(components.amplitude**2 * r_aw_per_a2))
 
 
-def added_resistance_in_sea(db, sections, speed, components, wing=None, feathering=0.5):
-    """(R_aw without the wing, R_aw with it or None) [N] in the sea given by ``components``, with the RAOs
-    (complex heave and pitch at the components' frequencies) used."""
-    from .coupled_frequency_domain import coupled_raos
-    from .seakeeping import response_amplitude_operators
-
-    x_r = db.rotation_centre[0]
-    bare = response_amplitude_operators(db, speed, components.omega)
-    r_bare = gerritsma_beukelman(sections, components.omega, bare.heave.values, bare.pitch.values, speed, x_r)
-    out = {"without": (mean_in_sea(components, r_bare), bare)}
-    if wing is not None:
-        ww = coupled_raos(db, wing, feathering, components.omega)
-        r_wing = gerritsma_beukelman(sections, components.omega, ww.heave.values, ww.pitch.values, speed, x_r)
-        out["with"] = (mean_in_sea(components, r_wing), ww)
-    return out
+def mean_added_resistance_in_sea(sections, raos, speed, x_r, components):
+    """R_aw [N] in the sea given by ``components`` from RAOs at the components' frequencies (the bare hull's
+    from :func:`seakeeping.response_amplitude_operators`, or with the wing from
+    :func:`coupled_frequency_domain.coupled_raos`)."""
+    r = gerritsma_beukelman(sections, components.omega, raos.heave.values, raos.pitch.values, speed, x_r)
+    return mean_in_sea(components, r)
 
 
 def balance(calm_water_resistance, added_without, added_with, mean_thrust, mean_actuator_power, speed):

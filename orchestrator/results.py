@@ -123,8 +123,8 @@ def resistance_and_seakeeping(scenario, summary):
     """
     from flapfoil.models.added_resistance import load_sections, sections_path_for
     from flapfoil.models.hydrodynamic_database import database_source, load_database
-    from flapfoil.models.resistance_balance import added_resistance_in_sea, balance, calm_water_resistance, \
-        particulars_from_database
+    from flapfoil.models.resistance_balance import (balance, calm_water_resistance, hull_particulars,
+                                                    mean_added_resistance_in_sea)
     from flapfoil.models.seakeeping_criteria import minimum_bow_height_icll1966, seakeeping_criteria
 
     from .master import CoSimulation, sea_components
@@ -136,7 +136,12 @@ def resistance_and_seakeeping(scenario, summary):
     sim = CoSimulation(scenario, db)
     U, L = sim.speed, sim.length
     components = sea_components(scenario, L)
-    particulars = particulars_from_database(db)
+    try:
+        sections = load_sections(sections_path_for(name, db_path))
+    except (FileNotFoundError, ValueError) as err:
+        sections = None
+        notes.append(str(err))
+    particulars = hull_particulars(db, sections)
     if particulars is None:
         notes.append("no hull particulars for Holtrop-Mennen in the database (rebuild it with flapfoil hydro build)")
     out["calm_water_resistance_N"] = calm_water_resistance(particulars, U)
@@ -149,41 +154,32 @@ def resistance_and_seakeeping(scenario, summary):
     reference_wing = scenario.wing.enabled and scenario.controller.law == "paper" and scenario.controller.fmu is None
     if scenario.wing.enabled and not reference_wing:
         notes.append("with-wing frequency-domain reference models the paper's law only: with-wing keys left out")
-    try:
-        sections = load_sections(sections_path_for(name, db_path))
-    except (FileNotFoundError, ValueError) as err:
-        sections = None
-        notes.append(str(err))
     wing = sim.model_wing() if reference_wing else None
     feathering = scenario.controller.feathering
-    if sections is not None:
-        raw = added_resistance_in_sea(db, sections, U, components, wing, feathering)
-        out["added_resistance_without_wing_N"] = raw["without"][0]
-        if "with" in raw:
-            out["added_resistance_N"] = raw["with"][0]
-        elif not scenario.wing.enabled:
-            out["added_resistance_N"] = raw["without"][0]
-        out.update(balance(out["calm_water_resistance_N"], out["added_resistance_without_wing_N"],
-                           out["added_resistance_N"] if scenario.wing.enabled else None,
-                           summary.get("mean_thrust_N"), summary.get("mean_actuator_power_W"), U))
-    # the criteria need only the RAOs
+    # the RAOs in the sea's components, bare and with the wing (the coupled linear reference)
     from flapfoil.models.coupled_frequency_domain import coupled_raos
     from flapfoil.models.seakeeping import response_amplitude_operators
 
+    raos = {"without": response_amplitude_operators(db, U, components.omega)}
+    if wing is not None:
+        raos["with"] = coupled_raos(db, wing, feathering, components.omega)
+    elif not scenario.wing.enabled:
+        raos["with"] = raos["without"]
+    if sections is not None:
+        r_aw = {case: mean_added_resistance_in_sea(sections, r, U, sim.x_r, components) for case, r in raos.items()}
+        out["added_resistance_without_wing_N"] = r_aw["without"]
+        out["added_resistance_N"] = r_aw.get("with")
+        out.update(balance(out["calm_water_resistance_N"], out["added_resistance_without_wing_N"],
+                           out["added_resistance_N"] if scenario.wing.enabled else None,
+                           summary.get("mean_thrust_N"), summary.get("mean_actuator_power_W"), U))
     T = float(db.dataset.attrs.get("draught_m", 2.8))
     freeboard = scenario.seakeeping.freeboard_fp
     if freeboard is None:
         cb = particulars.block_coefficient if particulars is not None else 0.68
         freeboard = minimum_bow_height_icll1966(L, cb)
     out["freeboard_fp_m"] = freeboard
-    bare = response_amplitude_operators(db, U, components.omega)
-    cases = {"without": bare}
-    if wing is not None:
-        cases["with"] = coupled_raos(db, wing, feathering, components.omega)
-    elif not scenario.wing.enabled:
-        cases["with"] = bare
-    for case, raos in cases.items():
-        crit = seakeeping_criteria(raos.heave.values, raos.pitch.values, components, U, L, T, freeboard,
+    for case, r in raos.items():
+        crit = seakeeping_criteria(r.heave.values, r.pitch.values, components, U, L, T, freeboard,
                                    x_r=sim.x_r, bridge_x=scenario.seakeeping.bridge_x)
         for with_key, without_key in CRITERIA.items():
             out[with_key if case == "with" else without_key] = crit[with_key]
