@@ -244,15 +244,11 @@ def gerritsma_beukelman(sections: HullSections, omega, heave, pitch, speed, x_r=
     we = omega + k * speed
     v2 = np.abs(relative_vertical_velocity(sections, omega, heave, pitch, speed, x_r, wave=wave, smith=smith, g=g)) ** 2
     a, b = sections.at(we)
-    # the strips' values at their centres, closed by zero at the hull's ends, so that -U da'/dx
-    # includes the fall of a' to zero at the bow and the stern
-    xs = np.concatenate([[sections.x_min], sections.x, [sections.x_max]])
-    pad = ((0, 0), (1, 1))
-    a_p, b_p = np.pad(a, pad), np.pad(b, pad)
-    v2_p = np.pad(v2, pad, mode="edge")
-    dadx = np.gradient(a_p, xs, axis=1)
-    integrand = (b_p - (speed if speed_term else 0.0) * dadx) * v2_p
-    return k / (2.0 * we) * np.trapezoid(integrand, xs, axis=1)
+    # strip by strip, as Capytaine integrates the pressure (so the damping term of pure heave is B33 exactly);
+    # the speed term by parts, -U int a'_x |V|^2 dx = U int a' d|V|^2/dx dx, since a' is zero beyond the ends
+    dv2 = np.gradient(v2, sections.x, axis=1) if sections.x.size > 1 else np.zeros_like(v2)
+    integrand = b * v2 + (speed if speed_term else 0.0) * a * dv2
+    return k / (2.0 * we) * np.sum(integrand * sections.dx, axis=1)
 
 
 def nondimensional_added_resistance(r_aw_per_a2, rho, beam, length, g=GRAVITY):

@@ -95,7 +95,10 @@ def summarise(record, scenario, wing_arm=None, bare=None):
             if wing_arm is not None:
                 s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
         if not record.failed:
-            s.update(resistance_and_seakeeping(scenario, s))
+            try:
+                s.update(resistance_and_seakeeping(scenario, s))
+            except Exception as err:  # a failing post-processing step must not lose the run's results
+                s["balance_note"] = f"not computed: {type(err).__name__}: {err}"
     return s
 
 

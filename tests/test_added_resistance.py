@@ -35,7 +35,8 @@ def case(wigley):
     om = omega_of(lam)
     we = om + om**2 / GRAVITY * FN02
     sections = compute_sections(wigley, np.concatenate([om, we]))
-    db = HydrodynamicDatabase.from_capytaine_dataset(build_database(wigley, om, [0.0, FN02], progress=False))
+    db = HydrodynamicDatabase.from_capytaine_dataset(build_database(wigley, om, [0.0, FN02], treatment="strip",
+                                                                    progress=False))
     return lam, om, sections, db
 
 
@@ -49,7 +50,8 @@ def test_strips_add_up_to_the_3d_heave_added_mass_and_damping(case):
 
 def test_radiated_energy_of_pure_heave_is_the_3d_damping_power(case, wigley):
     # GB's integral without the wave and at zero speed is k/w times the power 1/2 w^2 B33 |xi3|^2
-    lam, om, sections, db = case
+    lam, _, sections, db = case
+    om = db.omega  # the database's order (ascending)
     _, _, B = db.radiation(0.0)
     r = gerritsma_beukelman(sections, om, np.ones(om.size), np.zeros(om.size), 0.0, wigley.x_r, wave=False)
     k = om**2 / GRAVITY
@@ -70,7 +72,8 @@ def test_added_resistance_vanishes_in_long_waves(case, wigley):
     r = gerritsma_beukelman(sections, om, rao.heave.values, rao.pitch.values, FN02, db.rotation_centre[0])
     nd = r / (wigley.rho * GRAVITY * wigley.beam**2 / L)
     assert nd[0] > 1.0  # near the peak
-    assert nd[2] < 1e-2 * nd[0] and nd[3] < nd[2]  # lambda/L = 20, 40: the hull follows the wave
+    # lambda/L = 20, 40: the hull follows the wave (what is left is rounding of the -U da'/dx term, either sign)
+    assert abs(nd[2]) < 1e-3 * nd[0] and abs(nd[3]) < abs(nd[2])
 
 
 def test_mean_added_resistance_in_a_sea_is_the_sum_over_components():
