@@ -54,13 +54,17 @@ def shared_data_dir() -> Path:
     return found
 
 
-def read_table(name, data_dir=None):
+def published_lines(name, data_dir=None):
+    """The data lines (header first, no comments) of a published-data CSV."""
     path = Path(data_dir or shared_data_dir()) / name
     if not path.is_file():
         raise FileNotFoundError(f"published data {str(path)!r}: not found")
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    return [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+
+
+def read_table(name, data_dir=None):
     rows = []
-    for row in csv.DictReader(lines):
+    for row in csv.DictReader(published_lines(name, data_dir)):
         rows.append({k: (float(v) if k != "model" else v) for k, v in row.items()})
     return rows
 
@@ -147,4 +151,88 @@ def markdown_tables(results) -> str:
         lines.append(f"| {r['treatment']} | {r['omega_e_nd']:.2f} | {r['A33_measured']:.3f} | {r['A33_computed']:.3f} | "
                      f"{100 * r['A33_error']:+.1f} % | {r['B33_measured']:.3f} | {r['B33_computed']:.3f} | "
                      f"{100 * r['B33_error']:+.1f} % |")
+    return "\n".join(lines) + "\n"
+
+
+def wigley_added_resistance(n_length=24, n_depth=6, n_omega=16, data_dir=None, models=("I", "II", "III", "IV"),
+                            progress=False, with_variants=True):
+    """Gerritsma-Beukelman R_aw of Wigley I-IV at Fn 0.2 against Journee's measured peaks (Table 8 peaks).
+
+    The BEM problems are solved at ``n_omega`` wave frequencies (lambda/L 0.5 to 2.5); the coefficients
+    are interpolated to 201 wave lengths, as ``flapfoil rao`` does, so that the narrow peak is resolved.
+    Variants (peak values only): no Smith correction, no -U da'/dx speed term, and the RAOs of Capytaine's
+    forward-speed treatment instead of the strip-theory one.
+    Returns {'peaks': rows per model, 'curves': {model: (lambda_over_L, R_aw nd)}}.
+    """
+    from .added_resistance import compute_sections, gerritsma_beukelman, nondimensional_added_resistance
+
+    L = WIGLEY_LENGTH
+    U = 0.2 * math.sqrt(GRAVITY * L)
+    measured = {r["model"]: r["Raw_peak_nd"] for r in read_table("wigley_added_resistance_peaks_fn020.csv", data_dir)}
+    omegas = _omega_of(np.linspace(0.5, 2.5, n_omega))
+    fine_lam = np.linspace(0.5, 2.5, 201)
+    fine = _omega_of(fine_lam)
+    out = {"peaks": [], "curves": {}, "mesh": f"{n_length} x {n_depth} panels per side"}
+    variants = (("GB, no Smith correction", "strip", {"smith": False}),
+                ("GB, no -U da'/dx", "strip", {"speed_term": False}),
+                ("GB on Capytaine forward-speed RAOs", "capytaine", {}))
+    for model in models:
+        hull = wigley_hull(model, n_length=n_length, n_depth=n_depth)
+        sections = compute_sections(hull, omegas + omegas**2 / GRAVITY * U, progress=progress)
+        dbs = {tr: HydrodynamicDatabase.from_capytaine_dataset(
+            build_database(hull, omegas, [0.0, U], treatment=tr, progress=progress))  # (a lone forward speed
+            # with treatment capytaine loses encounter_omega in build_database: a zero speed beside it avoids that)
+            for tr in (("strip", "capytaine") if with_variants else ("strip",))}
+        nd = {}
+        for label, tr, kwargs in (("GB", "strip", {}),) + (variants if with_variants else ()):
+            rao = response_amplitude_operators(dbs[tr], U, fine, length=L)
+            r = gerritsma_beukelman(sections, fine, rao.heave.values, rao.pitch.values, U, dbs[tr].rotation_centre[0],
+                                    **kwargs)
+            nd[label] = nondimensional_added_resistance(r, hull.rho, hull.beam, L)
+        curve = nd["GB"]
+        i = int(np.argmax(curve))
+        out["curves"][model] = (fine_lam, curve)
+        m = measured.get(model, float("nan"))
+        out["peaks"].append({"model": model, "measured_peak": m, "computed_peak": float(curve[i]),
+                             "lambda_over_L_at_peak": float(fine_lam[i]), "error": float(curve[i] / m - 1),
+                             "variants": {label: float(np.max(v)) for label, v in nd.items() if label != "GB"}})
+    return out
+
+
+def zero_speed_added_resistance_methods(model="III", n_length=24, n_depth=6, lambda_over_L=(0.7, 0.9, 1.1, 1.4, 2.0)):
+    """Wigley at Fn 0: Gerritsma-Beukelman against Maruo's far-field formula (Capytaine Kochin functions), from
+    the same BEM solution; also the far-field radiated power alone (k P / w, Maruo without the direction term)."""
+    from .added_resistance import compute_sections, gerritsma_beukelman, maruo_zero_speed
+
+    L = WIGLEY_LENGTH
+    hull = wigley_hull(model, n_length=n_length, n_depth=n_depth)
+    lam = np.asarray(lambda_over_L, dtype=float)
+    om = _omega_of(lam)
+    maruo, x3, x5, power = maruo_zero_speed(hull, om, with_power=True)
+    sections = compute_sections(hull, om)
+    gb = gerritsma_beukelman(sections, om, x3, x5, 0.0, hull.x_r)
+    scale = hull.rho * GRAVITY * hull.beam**2 / L
+    return [{"model": model, "lambda_over_L": float(l), "gb": float(g / scale), "maruo": float(m / scale),
+             "energy_only": float(p / scale), "heave_rao": float(abs(h3)), "pitch_rao": float(abs(h5) / (w * w / GRAVITY))}
+            for l, g, m, p, h3, h5, w in zip(lam, gb, maruo, power, x3, x5, om)]
+
+
+def added_resistance_markdown(peaks=None, zero=None) -> str:
+    lines = []
+    if peaks is not None:
+        labels = list(peaks["peaks"][0]["variants"]) if peaks["peaks"] else []
+        lines += [f"### Wigley I-IV, Fn = 0.2: peak R_aw/(rho g zeta^2 B^2/L) ({peaks['mesh']})", "",
+                  "| model | measured peak | GB peak | lambda/L at peak | error | " + " | ".join(labels) + " |",
+                  "|---|---|---|---|---|" + "---|" * len(labels)]
+        for r in peaks["peaks"]:
+            lines.append(f"| {r['model']} | {r['measured_peak']:.1f} | {r['computed_peak']:.2f} | "
+                         f"{r['lambda_over_L_at_peak']:.2f} | {100 * r['error']:+.0f} % | "
+                         + " | ".join(f"{r['variants'][k]:.2f}" for k in labels) + " |")
+    if zero is not None:
+        lines += ["", f"### Wigley {zero[0]['model']}, Fn = 0: two methods, R_aw/(rho g zeta^2 B^2/L)", "",
+                  "| lambda/L | heave RAO | pitch RAO/k | Gerritsma-Beukelman | Maruo (far field) | far-field power k P/w |",
+                  "|---|---|---|---|---|---|"]
+        for r in zero:
+            lines.append(f"| {r['lambda_over_L']:.2f} | {r['heave_rao']:.3f} | {r['pitch_rao']:.3f} | {r['gb']:.3f} | "
+                         f"{r['maruo']:.3f} | {r['energy_only']:.3f} |")
     return "\n".join(lines) + "\n"

@@ -126,6 +126,11 @@ def summarise(record, scenario, wing_arm=None, bare=None):
             s["pitch_significant_without_wing_rad"] = 4 * float(np.std(b["pitch"]))
             if wing_arm is not None:
                 s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
+        if not record.failed:
+            try:
+                s.update(resistance_and_seakeeping(scenario, s))
+            except Exception as err:  # a failing post-processing step must not lose the run's results
+                s["balance_note"] = f"not computed: {type(err).__name__}: {err}"
     return s
 
 
@@ -213,6 +218,95 @@ def trust_statistics(c, scenario):
         mean_chord = 0.5 * (w.root_chord + w.tip_chord)  # S / b of the trapezoid
         out.update({"wing_submergence_min_m": float(np.min(depth)), "wing_near_surface_fraction":
                     float(np.mean(depth < mean_chord)), "wing_mean_chord_m": mean_chord})
+    return out
+
+
+#: the keys :func:`resistance_and_seakeeping` adds (``flapfoil compare`` shows them)
+CRITERIA = {  # criterion with the wing: the same without it
+    "bow_vertical_acceleration_rms_g": "bow_vertical_acceleration_rms_without_wing_g",
+    "bridge_vertical_acceleration_rms_g": "bridge_vertical_acceleration_rms_without_wing_g",
+    "pitch_rms_deg": "pitch_rms_without_wing_deg",
+    "slamming_probability": "slamming_probability_without_wing",
+    "deck_wetness_probability": "deck_wetness_probability_without_wing",
+}
+BALANCE_KEYS = ("calm_water_resistance_N", "added_resistance_N", "added_resistance_without_wing_N",
+                "thrust_share_of_resistance", "effective_power_saving_fraction") \
+    + tuple(k for pair in CRITERIA.items() for k in pair)
+
+
+def resistance_and_seakeeping(scenario, summary):
+    """The balance of resistance and the seakeeping criteria, with and without the wing (linear theory).
+
+    Calm water: Holtrop-Mennen 1984; added resistance: Gerritsma-Beukelman on the frequency-domain RAOs in
+    the scenario's own sea components (with the wing: the coupled linear reference, the paper's law);
+    the thrust and actuator power come from the co-simulation (``summary``).  Keys that cannot be
+    computed (no sections file for the hull, a controller the reference does not model) are None, and
+    ``balance_note`` says why.  Definitions: models/resistance_balance.py and docs/hull_pipeline.md.
+    """
+    from flapfoil.models.added_resistance import load_sections, sections_path_for
+    from flapfoil.models.hydrodynamic_database import database_source, load_database
+    from flapfoil.models.resistance_balance import (balance, calm_water_resistance, hull_particulars,
+                                                    mean_added_resistance_in_sea)
+    from flapfoil.models.seakeeping_criteria import minimum_bow_height_icll1966, seakeeping_criteria
+
+    from .master import CoSimulation, sea_components
+
+    out = dict.fromkeys(BALANCE_KEYS)
+    notes = []
+    name, db_path = database_source(scenario.ship.hull)
+    db = load_database(db_path)
+    sim = CoSimulation(scenario, db)
+    U, L = sim.speed, sim.length
+    components = sea_components(scenario, L)
+    try:
+        sections = load_sections(sections_path_for(name, db_path))
+    except (FileNotFoundError, ValueError) as err:
+        sections = None
+        notes.append(str(err))
+    particulars = hull_particulars(db, sections)
+    if particulars is None:
+        notes.append("no hull particulars for Holtrop-Mennen in the database (rebuild it with flapfoil hydro build)")
+    out["calm_water_resistance_N"] = calm_water_resistance(particulars, U)
+    if scenario.sea.kind == "calm":
+        out.update(added_resistance_N=0.0, added_resistance_without_wing_N=0.0)
+        out.update(balance(out["calm_water_resistance_N"], 0.0, 0.0 if scenario.wing.enabled else None,
+                           summary.get("mean_thrust_N"), summary.get("mean_actuator_power_W"), U))
+        out["balance_note"] = "; ".join(notes) or "calm water"
+        return out
+    reference_wing = scenario.wing.enabled and scenario.controller.law == "paper" and scenario.controller.fmu is None
+    if scenario.wing.enabled and not reference_wing:
+        notes.append("with-wing frequency-domain reference models the paper's law only: with-wing keys left out")
+    wing = sim.model_wing() if reference_wing else None
+    feathering = scenario.controller.feathering
+    # the RAOs in the sea's components, bare and with the wing (the coupled linear reference)
+    from flapfoil.models.coupled_frequency_domain import coupled_raos
+    from flapfoil.models.seakeeping import response_amplitude_operators
+
+    raos = {"without": response_amplitude_operators(db, U, components.omega)}
+    if wing is not None:
+        raos["with"] = coupled_raos(db, wing, feathering, components.omega)
+    elif not scenario.wing.enabled:
+        raos["with"] = raos["without"]
+    if sections is not None:
+        r_aw = {case: mean_added_resistance_in_sea(sections, r, U, sim.x_r, components) for case, r in raos.items()}
+        out["added_resistance_without_wing_N"] = r_aw["without"]
+        out["added_resistance_N"] = r_aw.get("with")
+        out.update(balance(out["calm_water_resistance_N"], out["added_resistance_without_wing_N"],
+                           out["added_resistance_N"] if scenario.wing.enabled else None,
+                           summary.get("mean_thrust_N"), summary.get("mean_actuator_power_W"), U))
+    T = float(db.dataset.attrs.get("draught_m", 2.8))
+    freeboard = scenario.seakeeping.freeboard_fp
+    if freeboard is None:
+        cb = particulars.block_coefficient if particulars is not None else 0.68
+        freeboard = minimum_bow_height_icll1966(L, cb)
+    out["freeboard_fp_m"] = freeboard
+    for case, r in raos.items():
+        crit = seakeeping_criteria(r.heave.values, r.pitch.values, components, U, L, T, freeboard,
+                                   x_r=sim.x_r, bridge_x=scenario.seakeeping.bridge_x)
+        for with_key, without_key in CRITERIA.items():
+            out[with_key if case == "with" else without_key] = crit[with_key]
+    out["balance_note"] = "; ".join(notes) or ("linear theory: Holtrop-Mennen 1984, Gerritsma-Beukelman R_aw on "
+                                               "frequency-domain RAOs, NORDFORSK 1987 criteria")
     return out
 
 
