@@ -92,6 +92,25 @@ def _hull_data_sets(hulls, models_dir):
     return sets
 
 
+def lateral_database_path(name, models_dir=MODELS_DIR):
+    """The lateral (sway-roll-yaw) database of a built-in hull, or None if it has none."""
+    path = Path(models_dir) / "data" / f"{name}_lateral_hydrodynamics.nc"
+    return path if path.is_file() else None
+
+
+def _lateral_data_sets(names, speeds_of, models_dir):
+    """{name: JSON-ready lateral data} for the hulls that have a lateral database (the Hull FMU's lateral modes)."""
+    from flapfoil.models.lateral_hydrodynamics import load_lateral_database
+    from flapfoil.models.lateral_seakeeping import lateral_hull_data_set
+
+    out = {}
+    for name in names:
+        path = lateral_database_path(name, models_dir)
+        if path is not None:
+            out[name] = lateral_hull_data_set(load_lateral_database(path), speeds_of[name])
+    return out
+
+
 def build_fmu(unit: str, out_dir, *, hulls=("paper_ship",), models_dir=MODELS_DIR, fmus_dir=FMUS_DIR,
               hull_fits=None) -> Path:
     """Build one unit's FMU into ``out_dir``; returns the .fmu path."""
@@ -126,6 +145,16 @@ def build_fmu(unit: str, out_dir, *, hulls=("paper_ship",), models_dir=MODELS_DI
             for name, f in fits.items():
                 save_fits(f, data / f"{name}.json")
             project.append(data)
+            # the lateral modes (sway, roll, yaw) of the hulls that have a lateral database, at the same speeds
+            lateral = _lateral_data_sets(list(fits), {n: [x.speed for x in f] for n, f in fits.items()}, models_dir)
+            if lateral:
+                import json
+
+                folder = src / "hulls_lateral"
+                folder.mkdir()
+                for name, payload in lateral.items():
+                    (folder / f"{name}.json").write_text(json.dumps(payload))
+                project.append(folder)
         built = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=project,
                                      needsExecutionTool=False, canGetAndSetFMUstate=True,
                                      canSerializeFMUstate=True)

@@ -23,7 +23,7 @@ UNITS = {
     "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1}, "rad/s": {"rad": 1, "s": -1},
     "m/s2": {"m": 1, "s": -2}, "rad/s2": {"rad": 1, "s": -2}, "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3}, "1": {}, "m2": {"m": 2},
-    "kg/m3": {"kg": 1, "m": -3}, "rad/m": {"rad": 1, "m": -1}, "rad.s/m": {"rad": 1, "s": 1, "m": -1},
+    "N.m.s": {"kg": 1, "m": 2, "s": -1}, "kg/m3": {"kg": 1, "m": -3}, "rad/m": {"rad": 1, "m": -1}, "rad.s/m": {"rad": 1, "s": 1, "m": -1},
     "deg": {"rad": 1, "factor": math.pi / 180.0},  # value in deg x factor = value in rad
 }
 
@@ -91,6 +91,9 @@ class SlaveSupport:
         d("omega_max_factor", "parameter", "highest wave frequency / peak frequency", "1", 5.0)
         d("regular_wave_height", "parameter", "height of the regular wave (sea_state_kind 3)", "m", 1.0)
         d("regular_wave_frequency", "parameter", "absolute frequency of the regular wave", "rad/s", 0.8)
+        d("heading_deg", "parameter", "wave heading: 180 head seas, 90 beam seas from starboard, 0 following",
+          "deg", 180.0)
+        d("spreading_s", "parameter", "cos-2s directional spreading exponent s (0: long-crested)", "1", 0.0)
 
     def sea_components(self, waves):
         """The sea's components from the declared parameters, built by models.waves (one sea everywhere)."""
@@ -101,10 +104,12 @@ class SlaveSupport:
             return waves.WaveComponents([1.0], [0.0], [0.0], [0.0], float(self.ramp_duration))
         if kind == "regular":
             return waves.RegularWave(float(self.regular_wave_height), float(self.regular_wave_frequency),
-                                     0.0, float(self.ramp_duration)).components()
+                                     0.0, float(self.ramp_duration), float(self.heading_deg)).components()
+        spreading = float(self.spreading_s)
         return waves.SeaState.from_parameters(kind, self.significant_wave_height, self.peak_period, self.gamma,
                                               int(self.n_components), int(self.seed), self.ramp_duration,
-                                              self.omega_min_factor, self.omega_max_factor).components()
+                                              self.omega_min_factor, self.omega_max_factor, float(self.heading_deg),
+                                              spreading if spreading > 0 else None).components()
 
     # Fast paths for the per-step calls: every flapfoil variable is a plain attribute of its own name,
     # so the names for a list of value references are looked up once and cached (pythonfmu's own

@@ -1,4 +1,6 @@
-"""Hull FMU: heave and pitch of the ship in head seas (Cummins' equation, fitted radiation memory).
+"""Hull FMU: heave and pitch of the ship (Cummins' equation, fitted radiation memory), and with
+``lateral_modes`` = 1 sway, roll and yaw beside them (a second Cummins block: the hull's port-starboard
+symmetry uncouples the two planes), in seas from any heading.
 
 Thin: FMI variables <-> models.hull_time_domain.  The build replaces the
 package name ``_flapfoil_embedded`` by a name unique to this code's content
@@ -14,10 +16,20 @@ from _flapfoil_embedded import constants, fmu_support, hull_time_domain, waves
 
 
 
+LATERAL_OUTPUTS = (("sway", "sway of the rotation centre, +y port", "m"),
+                   ("roll", "roll, starboard down +", "rad"),
+                   ("yaw", "yaw, bow to port +", "rad"),
+                   ("sway_velocity", "sway rate", "m/s"), ("roll_velocity", "roll rate", "rad/s"),
+                   ("yaw_velocity", "yaw rate", "rad/s"), ("sway_acceleration", "sway acceleration", "m/s2"),
+                   ("roll_acceleration", "roll acceleration", "rad/s2"),
+                   ("yaw_acceleration", "yaw acceleration", "rad/s2"))
+
+
 class Hull(fmu_support.SlaveSupport, Fmi2Slave):
     author = "flapfoil"
-    description = ("Ship heave and pitch in long-crested head seas: Cummins' equation with a state-space fit "
-                   "of the radiation memory. Axes x forward, z up; pitch positive bow down, about the rotation centre.")
+    description = ("Ship heave and pitch (and with lateral_modes = 1 sway, roll and yaw) in seas from any heading: "
+                   "Cummins' equation with a state-space fit of the radiation memory. Axes x forward, y port, z up; "
+                   "pitch positive bow down, roll starboard down, yaw bow to port, about the rotation centre.")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.05)
 
     def __init__(self, **kwargs):
@@ -33,6 +45,25 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         d("initial_pitch", "parameter", "pitch at t = 0 (free decay)", "rad", 0.0)
         d("external_heave_force", "input", "external vertical force on the hull, +z up", "N", 0.0)
         d("external_pitch_moment", "input", "external pitch moment about the rotation centre, bow down +", "N.m", 0.0)
+        d("lateral_modes", "parameter", "1: sway, roll and yaw as well (needs the hull's lateral data set)",
+          start=0, kind="integer")
+        d("roll_damping_model", "parameter", "viscous roll damping: 0 Ikeda's (friction + lift linear, eddy "
+          "quadratic, at the roll natural frequency), 1 the linear roll_damping_b44 alone", start=0, kind="integer")
+        d("roll_damping_b44", "parameter", "linear viscous roll damping added to the wave damping (model 1)",
+          "N.m.s", 0.0)
+        d("sway_restoring_period", "parameter", "a soft sway spring and damper (a course-keeping stand-in) giving "
+          "sway alone this natural period with the infinite-frequency inertia, 0: none", "s", 0.0)
+        d("yaw_restoring_period", "parameter", "an idealised autopilot: a yaw moment -K yaw - D yaw rate giving yaw "
+          "alone this natural period (K also cancels the bare hull's Munk-moment stiffness), 0: none", "s", 0.0)
+        d("restoring_damping_ratio", "parameter", "fraction of critical of the sway and yaw restoring's dampers",
+          "1", 0.7)
+        d("initial_roll", "parameter", "roll at t = 0 (free decay)", "rad", 0.0)
+        d("external_sway_force", "input", "external transverse force on the hull, +y port", "N", 0.0)
+        d("external_roll_moment", "input", "external roll moment about the rotation centre, starboard down +",
+          "N.m", 0.0)
+        d("external_yaw_moment", "input", "external yaw moment about the rotation centre, bow to port +", "N.m", 0.0)
+        for name, text, unit in LATERAL_OUTPUTS:
+            d(name, "output", text, unit, 0.0)
         d("heave", "output", "heave of the rotation centre, +z up", "m", 0.0)
         d("pitch", "output", "pitch, bow down +", "rad", 0.0)
         d("heave_velocity", "output", "heave rate", "m/s", 0.0)
@@ -42,6 +73,7 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         d("wave_elevation", "output", "incident wave elevation at the origin (midship, calm waterline)", "m", 0.0)
         d("rotation_centre_x", "output", "longitudinal position of the rotation centre from midship", "m", 0.0)
         self._hull = None
+        self._lateral = None
 
     def _data_sets(self):
         folder = os.path.join(self.resources or "", "hulls")
@@ -63,14 +95,71 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
             with open(path) as fh:
                 fits = hull_time_domain.load_fits(json.load(fh))
             model = hull_time_domain.CumminsModel(hull_time_domain.select_fit(fits, float(self.speed)))
-            self._hull = hull_time_domain.TimeDomainHull(model, self.sea_components(waves))
+            sea = self.sea_components(waves)
+            lateral = int(self.lateral_modes)
+            if lateral not in (0, 1):
+                raise ValueError(f"lateral_modes = {lateral}: expected 0 (heave and pitch) or 1 (and sway, roll, yaw)")
+            head_seas = sea.long_crested and float(sea.heading_deg) == 180.0
+            fit5 = self._lateral_fit() if (lateral or not head_seas) else None
+            excitation = None
+            if not head_seas:  # the head-sea fit's table is for head seas only: the lateral data's heave and pitch
+                excitation = hull_time_domain.excitation_at_headings(fit5["excitation_table"], sea.omega,
+                                                                     sea.heading_deg, ("Heave", "Pitch"))
+            self._hull = hull_time_domain.TimeDomainHull(model, sea, excitation)
             self._hull.set_initial(float(self.initial_heave), float(self.initial_pitch))
+            self._lateral = self._lateral_block(fit5, sea) if lateral else None
             self.rotation_centre_x = float(model.rotation_centre[0])
             self._publish()
         except Exception as err:
             self.fail("exit_initialization_mode", 0.0, err)
 
+    def _lateral_fit(self):
+        path = os.path.join(self.resources, "hulls_lateral", f"{self.hull_data_set}.json")
+        if not os.path.isfile(path):
+            raise ValueError(f"hull_data_set = {self.hull_data_set!r}: no lateral data set (sway, roll, yaw) in this "
+                             "FMU: head seas and lateral_modes = 0 only")
+        with open(path) as fh:
+            return hull_time_domain.select_fit(hull_time_domain.load_fits(json.load(fh)), float(self.speed))
+
+    def _lateral_block(self, fit, sea):
+        """The sway-roll-yaw Cummins block: viscous roll damping, optional soft sway and yaw springs."""
+        import numpy as np
+
+        damping, quadratic = np.zeros((3, 3)), np.zeros(3)
+        model = int(self.roll_damping_model)
+        if model == 0:
+            ikeda = fit.get("ikeda_roll_damping")
+            if ikeda is None:
+                raise ValueError(f"roll_damping_model = 0: hull data set {self.hull_data_set!r} has no Ikeda "
+                                 "damping; give roll_damping_model = 1 and roll_damping_b44")
+            damping[1, 1] = float(ikeda["linear_N_m_s"]) + float(self.roll_damping_b44)
+            quadratic[1] = float(ikeda["quadratic_N_m_s2"])
+        elif model == 1:
+            damping[1, 1] = float(self.roll_damping_b44)
+        else:
+            raise ValueError(f"roll_damping_model = {model}: expected 0 (Ikeda) or 1 (linear roll_damping_b44)")
+        bare = hull_time_domain.CumminsModel(fit)
+        inertia = bare.inertia()
+        stiffness = np.zeros((3, 3))
+        zeta = float(self.restoring_damping_ratio)
+        for i, period in ((0, float(self.sway_restoring_period)), (2, float(self.yaw_restoring_period))):
+            if period < 0:
+                raise ValueError(f"{('sway', '', 'yaw')[i]}_restoring_period = {period}: expected >= 0 s (0: none)")
+            if period > 0:
+                w = 2 * np.pi / period
+                stiffness[i, i] = inertia[i, i] * w**2 - bare.speed_stiffness[i, i]
+                damping[i, i] += 2 * zeta * inertia[i, i] * w
+        cm = hull_time_domain.CumminsModel(fit, damping, stiffness)
+        excitation = hull_time_domain.excitation_at_headings(fit["excitation_table"], sea.omega, sea.heading_deg,
+                                                             cm.dofs)
+        block = hull_time_domain.TimeDomainHull(cm, sea, excitation, quadratic)
+        block.set_initial_state((0.0, float(self.initial_roll), 0.0))
+        return block
+
     def _publish(self):
+        if self._lateral is not None:
+            (self.sway, self.roll, self.yaw, self.sway_velocity, self.roll_velocity, self.yaw_velocity,
+             self.sway_acceleration, self.roll_acceleration, self.yaw_acceleration) = self._lateral.motions()
         h = self._hull
         (self.heave, self.pitch, self.heave_velocity, self.pitch_velocity, self.heave_acceleration,
          self.pitch_acceleration) = h.motions()
@@ -79,14 +168,24 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
     def do_step(self, current_time, step_size):
         try:
             self._hull.step(current_time, step_size, (self.external_heave_force, self.external_pitch_moment))
+            if self._lateral is not None:
+                self._lateral.step(current_time, step_size, (self.external_sway_force, self.external_roll_moment,
+                                                             self.external_yaw_moment))
             self._publish()
         except Exception as err:
             self.fail("do_step", current_time, err)
         return True
 
     def internal_state(self):
-        return {} if self._hull is None else self._hull.snapshot()
+        if self._hull is None:
+            return {}
+        snap = self._hull.snapshot()
+        if self._lateral is not None:
+            snap["lateral"] = self._lateral.snapshot()
+        return snap
 
     def restore_internal_state(self, internal):
         if internal and self._hull is not None:
             self._hull.restore(internal)
+            if self._lateral is not None and "lateral" in internal:
+                self._lateral.restore(internal["lateral"])

@@ -52,32 +52,41 @@ def expm(a):
 class CumminsModel:
     """The continuous-time linear hull model at one speed, from a stored fit (dict from JSON).
 
-    State x = [heave, pitch, heave rate, pitch rate, memory states];
-    input u = force on the hull (heave force [N], pitch moment about the rotation centre [N m]).
+    State x = [displacements, their rates, memory states] of the fit's modes (``dofs``: heave and pitch
+    by default, or sway, roll and yaw); input u = force on the hull in those modes (heave force [N], pitch
+    moment about the rotation centre [N m]; sway force, roll and yaw moments).
+    ``extra_damping``, ``extra_stiffness``: (n_dofs, n_dofs) matrices added to the linear model (the
+    viscous roll damping, a soft sway-yaw restoring); None adds nothing.
     """
 
-    def __init__(self, fit: dict):
+    def __init__(self, fit: dict, extra_damping=None, extra_stiffness=None):
         self.speed = float(fit["speed_m_s"])
         self.hull = fit["hull"]
         self.mass = np.array(fit["mass_matrix"], dtype=float)
         self.added_mass_infinite = np.array(fit["added_mass_infinite"], dtype=float)
         self.restoring = np.array(fit["restoring"], dtype=float)
         entries = fit["entries"]
-        names = ("Heave", "Pitch")
-        self.speed_damping = np.array([[entries[f"{names[i]}-{names[j]}"]["damping"] for j in range(2)] for i in range(2)])
-        self.speed_stiffness = np.array([[entries[f"{names[i]}-{names[j]}"]["stiffness"] for j in range(2)] for i in range(2)])
+        names = tuple(fit.get("dofs", ("Heave", "Pitch")))
+        self.dofs = names
+        nd = self.n_dofs = len(names)
+        self.speed_damping = np.array([[entries[f"{names[i]}-{names[j]}"]["damping"] for j in range(nd)] for i in range(nd)])
+        self.speed_stiffness = np.array([[entries[f"{names[i]}-{names[j]}"]["stiffness"] for j in range(nd)] for i in range(nd)])
+        if extra_damping is not None:
+            self.speed_damping = self.speed_damping + np.asarray(extra_damping, dtype=float)
+        if extra_stiffness is not None:
+            self.speed_stiffness = self.speed_stiffness + np.asarray(extra_stiffness, dtype=float)
         ss = fit["memory_state_space"]
         n = len(ss["A"])
         self.memory_a = np.array(ss["A"], dtype=float).reshape(n, n)
-        self.memory_b = np.array(ss["B"], dtype=float).reshape(n, 2)
-        self.memory_c = np.array(ss["C"], dtype=float).reshape(2, n)
+        self.memory_b = np.array(ss["B"], dtype=float).reshape(n, nd)
+        self.memory_c = np.array(ss["C"], dtype=float).reshape(nd, n)
         self.excitation_omega = np.array(fit["excitation_omega"], dtype=float)
         self.excitation = np.array(fit["excitation_re"], dtype=float) + 1j * np.array(fit["excitation_im"], dtype=float)
         self.rotation_centre = tuple(fit.get("rotation_centre", (0.0, 0.0)))
 
     @property
     def n_states(self):
-        return 4 + self.memory_a.shape[0]
+        return 2 * self.n_dofs + self.memory_a.shape[0]
 
     def inertia(self):
         return self.mass + self.added_mass_infinite
@@ -87,18 +96,18 @@ class CumminsModel:
 
     def continuous(self):
         """(A, B) with x' = A x + B u."""
-        n = self.memory_a.shape[0]
+        n, d = self.memory_a.shape[0], self.n_dofs
         minv = np.linalg.inv(self.inertia())
-        A = np.zeros((4 + n, 4 + n))
-        A[0:2, 2:4] = np.eye(2)
-        A[2:4, 0:2] = -minv @ self.stiffness()
-        A[2:4, 2:4] = -minv @ self.speed_damping
+        A = np.zeros((2 * d + n, 2 * d + n))
+        A[0:d, d:2 * d] = np.eye(d)
+        A[d:2 * d, 0:d] = -minv @ self.stiffness()
+        A[d:2 * d, d:2 * d] = -minv @ self.speed_damping
         if n:
-            A[2:4, 4:] = -minv @ self.memory_c
-            A[4:, 2:4] = self.memory_b
-            A[4:, 4:] = self.memory_a
-        B = np.zeros((4 + n, 2))
-        B[2:4, :] = minv
+            A[d:2 * d, 2 * d:] = -minv @ self.memory_c
+            A[2 * d:, d:2 * d] = self.memory_b
+            A[2 * d:, 2 * d:] = self.memory_a
+        B = np.zeros((2 * d + n, d))
+        B[d:2 * d, :] = minv
         return A, B
 
     def discretise(self, dt):
@@ -115,29 +124,35 @@ class CumminsModel:
     def excitation_coefficients(self, omega):
         """F_exc per metre of amplitude at wave frequencies ``omega`` (linear in omega; zero above the table)."""
         w = self.excitation_omega
-        out = np.zeros((len(omega), 2), dtype=complex)
-        for j in range(2):
+        out = np.zeros((len(omega), self.n_dofs), dtype=complex)
+        for j in range(self.n_dofs):
             out[:, j] = np.interp(omega, w, self.excitation[:, j].real) + 1j * np.interp(omega, w, self.excitation[:, j].imag)
         out[np.asarray(omega) > w[-1]] = 0.0
         return out
 
     def accelerations(self, x, u):
-        """Heave and pitch accelerations from the state and the force input: rows 2-3 of A x + B u."""
+        """Accelerations from the state and the force input: the rate rows of A x + B u."""
         if not hasattr(self, "_acc_rows"):
             A, B = self.continuous()
-            self._acc_rows, self._acc_input = A[2:4].copy(), B[2:4].copy()
+            d = self.n_dofs
+            self._acc_rows, self._acc_input = A[d:2 * d].copy(), B[d:2 * d].copy()
         return self._acc_rows @ x + self._acc_input @ u
 
-    def raos(self, omega):
-        """Complex RAOs (heave, pitch) of this time-domain model at wave frequencies omega (e^{+iwt})."""
+    def raos(self, omega, heading_deg=180.0, excitation=None):
+        """Complex RAOs of this time-domain model's modes at wave frequencies omega (e^{+iwt}), waves from
+        ``heading_deg`` (w_e = w - k U cos beta); ``excitation`` (n, n_dofs) replaces the fit's own."""
         omega = np.asarray(omega, dtype=float)
-        we = omega + omega**2 / GRAVITY * self.speed
+        if heading_deg == 180.0:
+            we = omega + omega**2 / GRAVITY * self.speed
+        else:
+            we = omega - omega**2 / GRAVITY * self.speed * math.cos(math.radians(heading_deg))
         A, B = self.continuous()
-        F = self.excitation_coefficients(omega)
-        out = np.zeros((len(omega), 2), dtype=complex)
+        F = self.excitation_coefficients(omega) if excitation is None else np.asarray(excitation)
+        d = self.n_dofs
+        out = np.zeros((len(omega), d), dtype=complex)
         for k, w in enumerate(we):
             x = np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B @ F[k])
-            out[k] = x[:2]
+            out[k] = x[:d]
         return out
 
 
@@ -158,31 +173,42 @@ def select_fit(fits: dict, speed: float):
 class TimeDomainHull:
     """Steps the Cummins model in a given sea with external forces held over each step.
 
-    Each step is one matrix-vector product on the work vector
-    v = [heave, pitch, heave rate, pitch rate, (u or acceleration) x 2, memory states]:
-    before the step its slots 4-5 hold the external force u_k, after it the heave and pitch
-    accelerations at t + h, so v[:6] are the six motion outputs side by side.  The product
+    Each step is one matrix-vector product on the work vector (d modes: heave and pitch, or sway,
+    roll and yaw)
+    v = [displacements (d), rates (d), (u or acceleration) (d), memory states]:
+    before the step its slots 2d..3d hold the external force u_k, after it the accelerations at
+    t + h, so v[:3d] are the motion outputs side by side.  The product
     carries x_{k+1} = Phi x_k + G0 u_k + w_k and a_{k+1} = A_a x_{k+1} + B_a (F_{k+1} + u_k);
     the wave part w_k = (G0 - G1) F_k + G1 F_{k+1} (first-order hold of the excitation) is known
     in advance and computed a block of steps at a time (:class:`~.waves.WaveSumsOnSteps`).
+
+    ``excitation``: complex excitation per metre of amplitude of each wave component, (n_components,
+    d), in place of the fit's head-sea table (seas from other headings, :func:`excitation_at_headings`).
+    ``quadratic_damping``: (d,) coefficients of a damping force -B2 q'|q'| (the viscous roll damping's
+    eddy part), added to the external force from the rates at the start of each step (explicit).
     """
 
-    _OUT = 6  # heave, pitch, their rates, their accelerations: v[:6]
-
-    def __init__(self, model: CumminsModel, waves: WaveComponents):
+    def __init__(self, model: CumminsModel, waves: WaveComponents, excitation=None, quadratic_damping=None):
         self.model = model
         self.waves = waves
         self.speed = model.speed
         n = model.n_states
-        # excitation heave force, pitch moment and the elevation at the origin: Re sum c_i (...) e^{i w_e t}, ramped
+        d = self._d = model.n_dofs
+        self._OUT = 3 * d
+        # excitation forces and the elevation at the origin: Re sum c_i (...) e^{i w_e t}, ramped
         eta = waves.complex_amplitudes(0.0)
-        coefficients = np.column_stack([eta[:, None] * model.excitation_coefficients(waves.omega), eta])
+        table = model.excitation_coefficients(waves.omega) if excitation is None else np.asarray(excitation)
+        coefficients = np.column_stack([eta[:, None] * table, eta])
         self._sums = WaveSumsOnSteps(waves.encounter_frequency(model.speed), coefficients, waves.ramp)
-        self._x_slots = np.r_[0:4, 6:n + 2]  # where the state x sits in v
+        self._x_slots = np.r_[0:2 * d, 3 * d:n + d]  # where the state x sits in v
+        self._u_slots = np.arange(2 * d, 3 * d)
         A, B = model.continuous()
-        self._acc_rows, self._acc_input = A[2:4].copy(), B[2:4].copy()
-        self._v = np.zeros(n + 2)
-        self._v_next = np.zeros(n + 2)
+        self._acc_rows, self._acc_input = A[d:2 * d].copy(), B[d:2 * d].copy()
+        self._quadratic = None
+        if quadratic_damping is not None and np.any(np.asarray(quadratic_damping) != 0):
+            self._quadratic = np.asarray(quadratic_damping, dtype=float)
+        self._v = np.zeros(n + d)
+        self._v_next = np.zeros(n + d)
         self.time = 0.0
         self.wave_elevation_now = 0.0  # at self.time [m]
         self._dt = None
@@ -190,31 +216,40 @@ class TimeDomainHull:
 
     @property
     def state(self):
-        """x = [heave, pitch, heave rate, pitch rate, memory states] at ``time`` (a copy)."""
+        """x = [displacements, rates, memory states] at ``time`` (a copy)."""
         return self._v[self._x_slots]
 
     def excitation_force(self, t):
-        """Wave excitation (heave force [N], pitch moment [N m]) at time t [s], ramped."""
-        return self._sums.at(t)[:2]
+        """Wave excitation (heave force [N], pitch moment [N m], or the lateral modes') at time t [s], ramped."""
+        return self._sums.at(t)[:self._d]
 
     def wave_elevation(self, t):
         """Incident elevation at the origin [m] at time t [s], ramped."""
-        return float(self._sums.at(t)[2])
+        return float(self._sums.at(t)[self._d])
 
     def set_initial(self, heave=0.0, pitch=0.0, heave_rate=0.0, pitch_rate=0.0, external_force=(0.0, 0.0)):
+        """Initial state of a heave-pitch hull (see :meth:`set_initial_state` for any modes)."""
+        self.set_initial_state((heave, pitch), (heave_rate, pitch_rate), external_force)
+
+    def set_initial_state(self, displacement, rate=None, external_force=None):
+        d = self._d
         x = np.zeros(self.model.n_states)
-        x[:4] = (heave, pitch, heave_rate, pitch_rate)
+        x[:d] = displacement
+        x[d:2 * d] = (0.0,) * d if rate is None else rate
         self._v[self._x_slots] = x
-        f = self.excitation_force(self.time) + np.asarray(external_force, dtype=float)
-        self._v[4:6] = self._acc_rows @ x + self._acc_input @ f
+        f = self.excitation_force(self.time) + np.asarray((0.0,) * d if external_force is None else external_force,
+                                                          dtype=float)
+        if self._quadratic is not None:
+            f = f - self._quadratic * x[d:2 * d] * np.abs(x[d:2 * d])
+        self._v[self._u_slots] = self._acc_rows @ x + self._acc_input @ f
         self.wave_elevation_now = self.wave_elevation(self.time)
 
     def _discretise(self, dt):
         """The step matrix S (v_{k+1} = S v_k + wave part) and the wave-part map, for step dt."""
         phi, g0, g1 = self.model.discretise(dt)
-        xs, us = self._x_slots, np.array([4, 5])
+        xs, us = self._x_slots, self._u_slots
         ra, rb = self._acc_rows, self._acc_input
-        s = np.zeros((xs.size + 2, xs.size + 2))
+        s = np.zeros((xs.size + us.size, xs.size + us.size))
         s[np.ix_(xs, xs)] = phi
         s[np.ix_(xs, us)] = g0
         s[np.ix_(us, xs)] = ra @ phi
@@ -226,15 +261,16 @@ class TimeDomainHull:
 
     def _wave_parts(self, sums):
         """(wave part rows, elevation at each step's end) from the sums at consecutive step times (rows)."""
-        f, eta = sums[:, :2], sums[:, 2]
+        d = self._d
+        f, eta = sums[:, :d], sums[:, d]
         wx = f[:-1] @ self._g0_minus_g1.T + f[1:] @ self._g1.T
         w = np.zeros((wx.shape[0], self._v.size))
         w[:, self._x_slots] = wx
-        w[:, 4:6] = wx @ self._acc_rows.T + f[1:] @ self._acc_input.T
+        w[:, self._u_slots] = wx @ self._acc_rows.T + f[1:] @ self._acc_input.T
         return w, eta[1:].tolist()
 
     def step(self, t, dt, external_force):
-        """Advance from t to t + dt with the external (heave force [N], pitch moment [N m]) held."""
+        """Advance from t to t + dt with the external force (one value per mode) held."""
         sums = self._sums
         h = sums.grid_step(dt)
         if h != self._dt:
@@ -250,8 +286,15 @@ class TimeDomainHull:
                 self._block = block
             w, eta = self._block_w[m], self._block_eta[m]
         v, out = self._v, self._v_next
-        v[4] = external_force[0]
-        v[5] = external_force[1]
+        d = self._d
+        if d == 2:
+            v[4] = external_force[0]
+            v[5] = external_force[1]
+        else:
+            v[2 * d:3 * d] = external_force
+        if self._quadratic is not None:
+            rate = v[d:2 * d]
+            v[2 * d:3 * d] -= self._quadratic * rate * np.abs(rate)
         np.dot(self._step_matrix, v, out=out)
         out += w
         self._v, self._v_next = out, v
@@ -259,12 +302,14 @@ class TimeDomainHull:
         self.wave_elevation_now = eta
 
     def motions(self):
-        """[heave, pitch, heave rate, pitch rate, heave acceleration, pitch acceleration] at ``time`` (floats)."""
-        return self._v[:6].tolist()
+        """[displacements, rates, accelerations] at ``time`` (floats): heave, pitch, their rates and
+        accelerations for the heave-pitch hull."""
+        return self._v[:self._OUT].tolist()
 
     def accelerations(self):
-        """Heave and pitch accelerations at ``time`` [m/s2, rad/s2]."""
-        return self._v[4:6].copy()
+        """Accelerations at ``time`` [m/s2, rad/s2]."""
+        d = self._d
+        return self._v[2 * d:3 * d].copy()
 
     def snapshot(self):
         """Everything that determines the next steps, as JSON-ready data (floats round-trip exactly).
@@ -280,3 +325,48 @@ class TimeDomainHull:
         self.wave_elevation_now = float(snap["eta"])
         self._sums.restore(snap.get("waves"))
         self._block = None
+
+
+#: lateral modes that change sign under the port-starboard mirror (heading beta -> 360 - beta)
+_ODD_UNDER_MIRROR = ("Sway", "Roll", "Yaw")
+
+
+def excitation_at_headings(table: dict, omega, heading_deg, dofs):
+    """Complex excitation per metre of amplitude (e^{+iwt}) of wave components at frequencies ``omega``
+    from headings ``heading_deg`` (one value, or one per component), for modes ``dofs``, from a stored
+    table {"omega", "headings_deg" (0..180), "dofs", "re", "im" (headings x omega x dofs)}.
+
+    Linear in frequency (the first value below the table, zero above it, as the head-sea fits) and linear
+    in heading between stored headings; headings above 180 deg are the port-starboard mirror (sway, roll
+    and yaw change sign).  numpy only (embedded in the Hull FMU).
+    """
+    w = np.asarray(table["omega"], dtype=float)
+    stored = np.asarray(table["headings_deg"], dtype=float)
+    names = list(table["dofs"])
+    values = np.asarray(table["re"], dtype=float) + 1j * np.asarray(table["im"], dtype=float)
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    h = np.mod(np.broadcast_to(np.asarray(heading_deg, dtype=float), omega.shape), 360.0)
+    mirrored = h > 180.0
+    h = np.where(mirrored, 360.0 - h, h)
+    if h.min() < stored[0] - 1e-9 or h.max() > stored[-1] + 1e-9:
+        raise ValueError(f"wave headings from {h.min():g} to {h.max():g} deg: outside the hull data set's "
+                         f"{stored[0]:g} to {stored[-1]:g} deg")
+    j = np.clip(np.searchsorted(stored, h, side="right") - 1, 0, max(stored.size - 2, 0))
+    if stored.size > 1:
+        lam = np.clip((h - stored[j]) / (stored[j + 1] - stored[j]), 0.0, 1.0)
+    else:
+        lam = np.zeros_like(h)
+    out = np.zeros((omega.size, len(dofs)), dtype=complex)
+    for m, name in enumerate(dofs):
+        k = names.index(name)
+        at = np.array([np.interp(omega, w, values[i, :, k].real) + 1j * np.interp(omega, w, values[i, :, k].imag)
+                       for i in range(stored.size)])  # (headings, components)
+        cols = np.arange(omega.size)
+        lo = at[j, cols]
+        hi = at[np.minimum(j + 1, stored.size - 1), cols]
+        f = (1.0 - lam) * lo + lam * hi
+        if name in _ODD_UNDER_MIRROR:
+            f = np.where(mirrored, -f, f)
+        out[:, m] = f
+    out[omega > w[-1]] = 0.0
+    return out

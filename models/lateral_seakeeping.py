@@ -332,3 +332,42 @@ if __name__ == "__main__":
     import json
 
     print(json.dumps(paper_ship_figures(), indent=2))
+
+
+def paper_ship_ikeda(db: LateralDatabase):
+    """Ikeda's roll damping of the paper ship's form (the database's particulars, roll axis at the centre of
+    gravity): :class:`~.roll_damping.IkedaRollDamping`."""
+    from .hull_geometry import PAPER_HYDROSTATICS as P
+    from .hull_geometry import series60_like_form
+    from .roll_damping import IkedaRollDamping
+
+    a = db.dataset.attrs
+    form = series60_like_form(P["length_m"], P["beam_m"], P["draught_m"])
+    cb = a["displacement_volume_m3"] / (a["length_m"] * a["beam_m"] * a["draught_m"])
+    return IkedaRollDamping.from_form(form, cb, -a["vcg_m"])
+
+
+def lateral_hull_data_set(db: LateralDatabase, speeds):
+    """What the Hull FMU embeds for its lateral modes (JSON-ready dict): at each speed [m/s] the sway-roll-yaw
+    radiation fit (:func:`~.radiation_fit.fit_lateral`), the excitation of all five modes at every stored
+    heading (e^{+iwt}, per metre of amplitude, speed terms included) and Ikeda's viscous roll damping split
+    into B1 phi' + B2 phi'|phi'| at the free ship's roll natural frequency at that speed."""
+    from .lateral_hydrodynamics import FIVE_DOFS
+    from .radiation_fit import FIT_FORMAT, fit_lateral
+
+    ikeda = paper_ship_ikeda(db) if db.hull_name == "paper_ship" else None
+    fits = []
+    for U in speeds:
+        U = float(U)
+        f = fit_lateral(db, U).to_dict()
+        table = np.stack([db.excitation(U, h, dofs=FIVE_DOFS) for h in db.headings_deg])
+        f["excitation_table"] = {"omega": db.omega.tolist(), "headings_deg": db.headings_deg.tolist(),
+                                 "dofs": list(FIVE_DOFS), "re": table.real.tolist(), "im": table.imag.tolist()}
+        wn = roll_natural_frequency(db, U, coupled=True)
+        f["roll_natural_frequency_rad_s"] = wn
+        if ikeda is not None:
+            b1, b2 = ikeda.linear_and_quadratic(wn, U)
+            f["ikeda_roll_damping"] = {"linear_N_m_s": float(b1), "quadratic_N_m_s2": float(b2),
+                                       "at_omega_rad_s": wn}
+        fits.append(f)
+    return {"format": FIT_FORMAT, "hull": db.hull_name, "dofs": list(LATERAL), "fits": fits}

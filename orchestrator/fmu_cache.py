@@ -25,7 +25,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from flapfoil.fmus.build import UNITS, build_fmu, hull_database, source_hash
+from flapfoil.fmus.build import UNITS, build_fmu, hull_database, lateral_database_path, source_hash
 
 
 def cache_dir() -> Path:
@@ -101,6 +101,9 @@ def _data_hash(unit, hulls):
         name, path = hull_database(hull)
         h.update(name.encode())
         h.update(Path(path).read_bytes())
+        lateral = lateral_database_path(name)
+        if lateral is not None:  # the lateral modes' database, embedded beside it
+            h.update(lateral.read_bytes())
     return h.hexdigest()[:10]
 
 

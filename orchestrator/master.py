@@ -44,7 +44,7 @@ from flapfoil.fmus.fmu_support import MASTER_LOGS
 from . import foreign
 from .lifecycle import InterruptGuard, Progress as _ProgressBar, RunInterrupted, UnitWatchdog
 from .scenario import Scenario, ScenarioError
-from .system import (RECORDED, Connection, System, Unit, expand_connections, parse_connection, ship_system,
+from .system import (HULL_LATERAL_MOTIONS, RECORDED, Connection, System, Unit, expand_connections, parse_connection, ship_system,
                      step_order)
 
 SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}
@@ -261,7 +261,8 @@ def sea_parameters(scenario: Scenario, length):
     return {"sea_state_kind": kind, "significant_wave_height": sea.hs, "peak_period": sea.tp, "gamma": sea.gamma,
             "n_components": sea.components, "seed": sea.seed, "ramp_duration": sea.ramp,
             "omega_min_factor": sea.omega_min_factor, "omega_max_factor": sea.omega_max_factor,
-            "regular_wave_height": sea.height, "regular_wave_frequency": omega_regular}
+            "regular_wave_height": sea.height, "regular_wave_frequency": omega_regular,
+            "heading_deg": sea.heading_deg, "spreading_s": sea.spreading_s or 0.0}
 
 
 def sea_components(scenario: Scenario, length):
@@ -272,10 +273,12 @@ def sea_components(scenario: Scenario, length):
     if p["sea_state_kind"] == 0:
         return WaveComponents([1.0], [0.0], [0.0], [0.0], scenario.sea.ramp)
     if p["sea_state_kind"] == 3:
-        return RegularWave(p["regular_wave_height"], p["regular_wave_frequency"], 0.0, p["ramp_duration"]).components()
+        return RegularWave(p["regular_wave_height"], p["regular_wave_frequency"], 0.0, p["ramp_duration"],
+                           p["heading_deg"]).components()
     return SeaState.from_parameters(scenario.sea.spectrum, p["significant_wave_height"], p["peak_period"],
                                     p["gamma"], p["n_components"], p["seed"], p["ramp_duration"],
-                                    p["omega_min_factor"], p["omega_max_factor"]).components()
+                                    p["omega_min_factor"], p["omega_max_factor"], p["heading_deg"],
+                                    scenario.sea.spreading_s).components()
 
 
 @dataclass
@@ -334,7 +337,14 @@ class CoSimulation:
     def hull_parameters(self):
         from flapfoil.models.hydrodynamic_database import database_source
 
-        return {"hull_data_set": database_source(self.scenario.ship.hull)[0], "speed": self.speed,
+        ship = self.scenario.ship
+        lateral = {}
+        if ship.lateral:
+            lateral = {"lateral_modes": 1, "roll_damping_model": {"ikeda": 0, "linear": 1}[ship.roll_damping],
+                       "roll_damping_b44": ship.roll_damping_b44, "sway_restoring_period": ship.sway_restoring_period,
+                       "yaw_restoring_period": ship.yaw_restoring_period,
+                       "restoring_damping_ratio": ship.restoring_damping_ratio}
+        return {"hull_data_set": database_source(ship.hull)[0], "speed": self.speed, **lateral,
                 **sea_parameters(self.scenario, self.length)}
 
     def wing_parameters(self, wing=None):
@@ -416,7 +426,8 @@ class CoSimulation:
                 "tp": ["peak_period"], "gamma": ["gamma"], "components": ["n_components"], "seed": ["seed"],
                 "ramp": ["ramp_duration"], "omega_min_factor": ["omega_min_factor"],
                 "omega_max_factor": ["omega_max_factor"], "height": ["regular_wave_height"],
-                "wavelength_over_length": ["regular_wave_frequency"]}
+                "wavelength_over_length": ["regular_wave_frequency"], "heading_deg": ["heading_deg"],
+                "spreading_s": ["spreading_s"]}
         return {k: p[k] for field in given for k in keys.get(field, [])}
 
     # --- the system as the master runs it --------------------------------------
@@ -448,6 +459,8 @@ class CoSimulation:
         for name, p in plans.items():
             recorded = RECORDED.get(p.unit.kind) or [n for n, v in p.interface.items()
                                                      if v.causality == "output" and v.type == "Real"]
+            if p.unit.kind == "hull" and self.scenario.ship.lateral:
+                recorded = tuple(recorded) + HULL_LATERAL_MOTIONS
             connected = [c.output for c in connections if c.source == name and c.output not in recorded]
             p.outputs = list(recorded) + list(dict.fromkeys(connected))
         offset, index = 0, {}

@@ -106,6 +106,11 @@ def summarise(record, scenario, wing_arm=None, bare=None):
         s["pitch_significant_rad"] = 4 * float(np.std(c["pitch"]))
         s["pitch_significant_deg"] = math.degrees(s["pitch_significant_rad"])
         s["mean_pitch_rad"] = float(np.mean(c["pitch"]))
+        if "roll" in c:  # the lateral modes (ship.lateral)
+            s["roll_significant_rad"] = 4 * float(np.std(c["roll"]))
+            s["roll_significant_deg"] = math.degrees(s["roll_significant_rad"])
+            s["sway_significant_m"] = 4 * float(np.std(c["sway"]))
+            s["yaw_significant_rad"] = 4 * float(np.std(c["yaw"]))
         if len(wings) == 1:
             s.update(_wing_statistics(c, scenario))
         elif wings:  # the system's total thrust and power; each wing's statistics under "wings"
@@ -119,6 +124,8 @@ def summarise(record, scenario, wing_arm=None, bare=None):
             b = {k.split(".", 1)[1]: v[: t.size][keep] for k, v in bare.columns.items()}
             s["heave_significant_without_wing_m"] = 4 * float(np.std(b["heave"]))
             s["pitch_significant_without_wing_rad"] = 4 * float(np.std(b["pitch"]))
+            if "roll" in b:
+                s["roll_significant_without_wing_rad"] = 4 * float(np.std(b["roll"]))
             if wing_arm is not None:
                 s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
     return s
@@ -133,7 +140,9 @@ def _wing_statistics(c, scenario):
             "alpha_beyond_naca0012_stall_fraction": float(np.mean(
                 np.abs(c["angle_of_attack"]) > _naca0012_stall_angle(scenario))),
             "mean_actuator_power_W": float(np.mean(c["actuator_power"])),
-            "wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))}
+            **({"wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))}
+               if "wing_vertical_displacement" in c else {}),
+            **({"roll_moment_rms_N_m": float(np.sqrt(np.mean(c["roll_moment"] ** 2)))} if "roll_moment" in c else {})}
 
 
 def _naca0012_stall_angle(scenario):

@@ -78,6 +78,17 @@ class Ship(_Section):
     hull: str = "paper_ship"
     speed_kn: Optional[float] = Field(default=None, gt=0, description="forward speed [kn]")
     speed_mps: Optional[float] = Field(default=None, gt=0, description="forward speed [m/s]")
+    lateral: bool = Field(default=False, description="sway, roll and yaw too (the hull's lateral data set)")
+    roll_damping: Literal["ikeda", "linear"] = Field(
+        default="ikeda", description="viscous roll damping: Ikeda's (linear + quadratic) or roll_damping_b44 alone")
+    roll_damping_b44: float = Field(default=0.0, ge=0, description="linear viscous roll damping [N m s/rad] "
+                                    "(added to Ikeda's with roll_damping: ikeda)")
+    sway_restoring_period: float = Field(default=100.0, ge=0, description="course keeping: sway alone held "
+                                         "with this natural period [s] (0: free)")
+    yaw_restoring_period: float = Field(default=20.0, ge=0, description="idealised autopilot: yaw alone held "
+                                        "with this natural period [s] (0: free; the bare hull at speed is "
+                                        "directionally unstable)")
+    restoring_damping_ratio: float = Field(default=0.7, ge=0, description="fraction of critical of both")
 
     @model_validator(mode="after")
     def _one_speed(self):
@@ -106,6 +117,10 @@ class Sea(_Section):
     omega_max_factor: float = Field(default=5.0, gt=1, le=20)
     height: float = Field(default=1.0, gt=0, le=30, description="regular wave height [m]")
     wavelength_over_length: float = Field(default=1.0, gt=0, le=50, description="regular wave lambda / L")
+    heading_deg: float = Field(default=180.0, ge=0, lt=360, description="wave heading [deg]: 180 head seas, 90 "
+                               "beam seas from starboard, 0 following")
+    spreading_s: Optional[float] = Field(default=None, gt=0, description="cos-2s spreading exponent (none: "
+                                         "long-crested)")
 
     @field_validator("seed")
     @classmethod

@@ -41,6 +41,9 @@ RECORDED = {
 }
 
 HULL_MOTIONS = RECORDED["hull"][:6]
+#: the hull's lateral outputs, recorded when the scenario has ``ship.lateral``
+HULL_LATERAL_MOTIONS = ("sway", "roll", "yaw", "sway_velocity", "roll_velocity", "yaw_velocity", "sway_acceleration",
+                        "roll_acceleration", "yaw_acceleration")
 
 
 @dataclass(frozen=True)
