@@ -46,6 +46,10 @@ UNITS = {
     "wing": UnitSpec("wing", "wing_slave.py", "Wing", ("constants.py", "waves.py", "lift_curves.py", "wing.py"), True),
     "controller": UnitSpec("controller", "controller_slave.py", "PitchController", ("constants.py", "controllers.py"),
                            True),
+    "vertical_foil": UnitSpec("vertical_foil", "vertical_foil_slave.py", "VerticalFoil",
+                              ("constants.py", "waves.py", "lift_curves.py", "wing.py", "oriented_foil.py"), True),
+    "foil_controller": UnitSpec("foil_controller", "foil_controller_slave.py", "FoilController",
+                                ("constants.py", "controllers.py"), True),
     "prescribed_motion": UnitSpec("prescribed_motion", "prescribed_motion_slave.py", "PrescribedMotion",
                                   ("constants.py", "lift_curves.py", "wing.py", "tank.py"), False),
 }

@@ -76,6 +76,24 @@ class SlaveSupport:
         if kind == "real":
             self.units[name] = unit
 
+    def declare_planform(self):
+        """The foil's planform (the Wing and VerticalFoil FMUs: the same names)."""
+        d = self.declare
+        d("span", "parameter", "wing span b", "m", 6.0)
+        d("root_chord", "parameter", "root chord", "m", 1.0)
+        d("tip_chord", "parameter", "tip chord", "m", 0.5)
+        d("sweep_le_deg", "parameter", "leading-edge sweep (geometry only)", "deg", 9.4)
+        d("pivot_fraction", "parameter", "pivot position from the leading edge, fraction of chord", "1", 1.0 / 3.0)
+
+    def declare_lift_model(self, rotation_centre):
+        """The hull's rotation centre and the foil's lift model (the Wing and VerticalFoil FMUs)."""
+        d = self.declare
+        d("rotation_centre_x", "parameter", "hull rotation centre x from midship", "m", rotation_centre[0])
+        d("rotation_centre_z", "parameter", "hull rotation centre z from the waterline", "m", rotation_centre[1])
+        d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall", start=0, kind="integer")
+        d("unsteady", "parameter", "1: Wagner lift states and added-mass lift", start=0, kind="integer")
+        d("chi", "parameter", "lift correction factor", "1", 1.0)
+
     def declare_sea(self):
         """The sea parameters every unit that sees the waves takes (the same names in each FMU)."""
         d = self.declare

@@ -38,20 +38,10 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
         super().__init__(**kwargs)
         self._init_support()
         d = self.declare
-        d("span", "parameter", "wing span b", "m", 6.0)
-        d("root_chord", "parameter", "root chord", "m", 1.0)
-        d("tip_chord", "parameter", "tip chord", "m", 0.5)
-        d("sweep_le_deg", "parameter", "leading-edge sweep (geometry only)", "deg", 9.4)
-        d("pivot_fraction", "parameter", "pivot position from the leading edge, fraction of chord", "1", 1.0 / 3.0)
+        self.declare_planform()
         d("x_position", "parameter", "pivot x from midship, forward +", "m", constants.PAPER_WING_X)
         d("depth", "parameter", "mean depth of the pivot below the calm waterline", "m", 7.0)
-        d("rotation_centre_x", "parameter", "hull rotation centre x from midship", "m",
-          constants.PAPER_ROTATION_CENTRE[0])
-        d("rotation_centre_z", "parameter", "hull rotation centre z from the waterline", "m",
-          constants.PAPER_ROTATION_CENTRE[1])
-        d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall", start=0, kind="integer")
-        d("unsteady", "parameter", "1: Wagner lift states and added-mass lift", start=0, kind="integer")
-        d("chi", "parameter", "lift correction factor", "1", 1.0)
+        self.declare_lift_model(constants.PAPER_ROTATION_CENTRE)
         d("include_thrust_moment", "parameter", "1: pitch moment includes (z_w - z_r) x thrust", start=1,
           kind="integer")
         d("water_density", "parameter", "sea water density", "kg/m3", 1025.0)

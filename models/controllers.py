@@ -12,7 +12,12 @@ wing's self-pitch theta [rad] (nose up +), limited in angle and rate.
   design on the linearised hull-wing model (:func:`design_lqr_gains`, with
   python-control) that trades motion against pitch effort.
 
-numpy only at run time (the LQR design is offline): embedded in the controller FMU.
+* :class:`AntiRollPitchLaw` -- the vertical foil's: the paper's thrust law on the foil's transverse
+  velocity plus an anti-roll term, theta = w atan(dz_n/dt / U) - k_p roll - k_d roll rate, with
+  dz_n/dt = sway rate - (z_f - z_r) roll rate + (x_f - x_r) yaw rate formed from what a ship measures
+  (a gyro's roll and yaw rates, the sway velocity of a motion sensor).
+
+numpy only at run time (the LQR design is offline): embedded in the controller FMUs.
 """
 
 from __future__ import annotations
@@ -80,6 +85,52 @@ class StateFeedbackPitch(PitchController):
     def command(self, heave, pitch, heave_velocity, pitch_velocity, speed):
         k3, k5, k3dot, k5dot = self.gains
         return -(k3 * heave + k5 * pitch + k3dot * heave_velocity + k5dot * pitch_velocity)
+
+
+class AntiRollPitchLaw:
+    """The vertical foil's pitch law: thrust from its transverse motion, and an anti-roll moment.
+
+    theta = w atan(dz_n/dt / U) - k_roll roll - k_roll_rate roll_rate  [rad], angle and rate limited.
+
+    Sign: the foil hangs below the rotation centre (z_f - z_r < 0), so a side force F_y to port rolls the
+    ship starboard down (M4 = -(z_f - z_r) F_y > 0), and theta > 0 (leading edge to port) gives F_y > 0:
+    theta = -k_roll_rate roll_rate with k_roll_rate > 0 is a roll damper, -k_roll roll a roll spring.
+    With k_roll = k_roll_rate = 0 it is the paper's law on the foil's transverse motion.
+    """
+
+    def __init__(self, feathering=0.5, k_roll=0.0, k_roll_rate=0.0, arm_x=0.0, arm_z=-5.0,
+                 theta_max=math.radians(20.0), theta_rate_max=math.radians(60.0)):
+        if not (0.0 <= feathering <= 1.0):
+            raise ValueError(f"w = {feathering!r}: expected a feathering parameter in [0, 1]")
+        for name, v in (("k_roll", k_roll), ("k_roll_rate", k_roll_rate), ("arm_x", arm_x), ("arm_z", arm_z)):
+            if not math.isfinite(v):
+                raise ValueError(f"{name} = {v!r}: expected a finite number")
+        self.limits = PitchController(0.0, theta_max, theta_rate_max)
+        self.feathering, self.k_roll, self.k_roll_rate = float(feathering), float(k_roll), float(k_roll_rate)
+        self.arm_x, self.arm_z = float(arm_x), float(arm_z)
+
+    @property
+    def theta(self):
+        return self.limits.theta
+
+    @theta.setter
+    def theta(self, value):
+        self.limits.theta = float(value)
+
+    def normal_velocity(self, sway_velocity, roll_velocity, yaw_velocity):
+        """dz_n/dt of the vertical foil's centre from the hull's rates (oriented_foil's row)."""
+        return sway_velocity - self.arm_z * roll_velocity + self.arm_x * yaw_velocity
+
+    def command(self, roll, sway_velocity, roll_velocity, yaw_velocity, speed):
+        if speed <= 0:
+            raise ValueError(f"speed = {speed!r}: the thrust law needs a forward speed > 0")
+        zdot = self.normal_velocity(sway_velocity, roll_velocity, yaw_velocity)
+        return self.feathering * math.atan(zdot / speed) - self.k_roll * roll - self.k_roll_rate * roll_velocity
+
+    def step(self, roll, sway_velocity, roll_velocity, yaw_velocity, speed, dt):
+        lim = self.limits
+        lim.theta = lim.limited(self.command(roll, sway_velocity, roll_velocity, yaw_velocity, speed), dt)
+        return lim.theta
 
 
 def make_controller(law, **params):

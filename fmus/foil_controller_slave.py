@@ -1,0 +1,64 @@
+"""FoilController FMU: the vertical foil's self-pitch from the hull's roll and lateral rates.
+
+Thin: FMI variables <-> models.controllers.AntiRollPitchLaw (the paper's thrust law on the foil's
+transverse velocity plus an anti-roll term).  Reacts within the step: do_step(t, dt) returns theta for
+t + dt from the hull motion the master set for t + dt.  Its inputs are what a ship measures: roll and
+the roll and yaw rates (a gyro), the sway velocity (a motion sensor).
+"""
+
+import math
+
+from pythonfmu import DefaultExperiment, Fmi2Slave
+
+from _flapfoil_embedded import constants, controllers, fmu_support
+
+
+class FoilController(fmu_support.SlaveSupport, Fmi2Slave):
+    author = "flapfoil"
+    description = ("Pitch controller of the vertical foil: theta = w atan(dz_n/dt / U) - k_roll roll - "
+                   "k_roll_rate roll rate, dz_n/dt = sway rate - arm_z roll rate + arm_x yaw rate; limited.")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.05)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._init_support()
+        d = self.declare
+        d("feathering", "parameter", "w of the thrust law, 0 (rigid) to 1 (feathered)", "1", 0.5)
+        d("k_roll", "parameter", "anti-roll gain on roll (rad per rad)", "1", 0.0)
+        d("k_roll_rate", "parameter", "anti-roll gain on roll rate (rad per rad/s)", "s", 0.0)
+        d("foil_arm_x", "parameter", "x_f - x_r: the foil's centre forward of the rotation centre", "m", 0.0)
+        d("foil_arm_z", "parameter", "z_f - z_r: the foil's centre above the rotation centre (< 0 below)", "m", -5.0)
+        d("theta_max", "parameter", "limit on |theta|", "rad", math.radians(20.0))
+        d("theta_rate_max", "parameter", "limit on |dtheta/dt|", "rad/s", math.radians(60.0))
+        d("speed", "parameter", "ship speed through the water U", "m/s", constants.PAPER_SPEED)
+        d("roll", "input", "hull roll, starboard down +", "rad", 0.0)
+        d("sway_velocity", "input", "hull sway rate, +y port", "m/s", 0.0)
+        d("roll_velocity", "input", "hull roll rate", "rad/s", 0.0)
+        d("yaw_velocity", "input", "hull yaw rate, bow to port +", "rad/s", 0.0)
+        d("theta", "output", "foil self-pitch command, leading edge toward +n (port) +", "rad", 0.0)
+        self._law = None
+
+    def exit_initialization_mode(self):
+        try:
+            self._law = controllers.AntiRollPitchLaw(self.feathering, self.k_roll, self.k_roll_rate,
+                                                     self.foil_arm_x, self.foil_arm_z, self.theta_max,
+                                                     self.theta_rate_max)
+            self.theta = self._law.step(self.roll, self.sway_velocity, self.roll_velocity, self.yaw_velocity,
+                                        self.speed, 0.0)
+        except Exception as err:
+            self.fail("exit_initialization_mode", 0.0, err)
+
+    def do_step(self, current_time, step_size):
+        try:
+            self.theta = self._law.step(self.roll, self.sway_velocity, self.roll_velocity, self.yaw_velocity,
+                                        self.speed, step_size)
+        except Exception as err:
+            self.fail("do_step", current_time, err)
+        return True
+
+    def internal_state(self):
+        return {} if self._law is None else {"theta": self._law.theta}
+
+    def restore_internal_state(self, internal):
+        if internal and self._law is not None:
+            self._law.theta = float(internal["theta"])

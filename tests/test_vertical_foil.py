@@ -1,0 +1,95 @@
+"""The vertical foil as units: its FMU, its controller (thrust law + anti-roll term), and the scenario."""
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from fmu_helpers import Unit
+from flapfoil.fmus.build import build_fmu
+from flapfoil.models.constants import KNOT
+from flapfoil.models.controllers import AntiRollPitchLaw
+from flapfoil.models.oriented_foil import HullMotion, OrientedFoil
+from flapfoil.models.waves import SeaState
+
+U = 10.6 * KNOT
+CENTRE = (-0.264213845468159, -1.0)  # the paper ship's rotation centre (x_r, z_r)
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fmus")
+    return {u: build_fmu(u, out) for u in ("vertical_foil", "foil_controller")}
+
+
+def test_vertical_foil_fmu_gives_the_oriented_foil_models_forces_in_an_oblique_sea(fmus):
+    # the FMU is thin: for a prescribed five-mode motion in a bow-quartering sea it returns, step for step,
+    # what models.oriented_foil gives with the incident transverse velocity of the same sea at its centre
+    sea = dict(significant_wave_height=3.0, n_components=40, heading_deg=150.0)
+    u = Unit(fmus["vertical_foil"], "foil")
+    u.start(speed=U, depth=6.0, x_position=2.0, rotation_centre_x=CENTRE[0], rotation_centre_z=CENTRE[1], **sea)
+    foil = OrientedFoil(position=(2.0, 0.0, -6.0), dihedral_deg=90.0, speed=U, rotation_centre=CENTRE)
+    waves = SeaState.from_parameters(hs=3.0, n_components=40, heading_deg=150.0).components()
+    dt, names = 0.05, ("sway_force", "roll_moment", "yaw_moment", "thrust", "heave_force")
+    worst = 0.0
+    for k in range(400):
+        t = (k + 1) * dt
+        q = (0.3 * math.sin(0.9 * t), 0.2 * math.sin(0.7 * t), 0.05 * math.sin(1.2 * t), 0.01 * math.cos(0.8 * t),
+             0.02 * math.sin(0.5 * t))
+        qd = (0.27 * math.cos(0.9 * t), 0.14 * math.cos(0.7 * t), 0.06 * math.cos(1.2 * t),
+              -0.008 * math.sin(0.8 * t), 0.01 * math.cos(0.5 * t))
+        theta = 0.05 * math.sin(1.1 * t)
+        values = {m: v for m, v in zip(("sway", "heave", "roll", "pitch", "yaw"), q)}
+        values.update({m + "_velocity": v for m, v in zip(("sway", "heave", "roll", "pitch", "yaw"), qd)})
+        u.set(theta=theta, **values)
+        u.slave.doStep(t - dt, dt)
+        got = u.get(*names)
+        vy = float(waves.transverse_velocity(t, 2.0, 0.0, -6.0, U))
+        ref = foil.forces(HullMotion(q, qd), theta, (theta - 0.05 * math.sin(1.1 * (t - dt))) / dt,
+                          incident_velocity=(vy, 0.0))
+        for name, g in zip(names, got):
+            worst = max(worst, abs(g - ref[name]) / (1.0 + abs(ref[name])))
+    u.close()
+    assert worst < 1e-6
+
+
+def test_anti_roll_term_adds_roll_damping_to_the_foils_own():
+    # the foil under the rotation centre, the ship rolling at 1.26 rad/s: over a cycle the foil's roll moment
+    # does negative work on the roll (a damper); the anti-roll term k_d > 0 makes it larger, in proportion
+    foil = OrientedFoil(position=(0.0, 0.0, -6.0), dihedral_deg=90.0, speed=U, rotation_centre=CENTRE)
+    w, a = 1.26, math.radians(5.0)
+    t = np.linspace(0.0, 2 * math.pi / w, 2001)[:-1]
+    work = {}
+    for kd in (0.0, 0.25, 0.5):
+        law = AntiRollPitchLaw(0.5, 0.0, kd, 0.0 - CENTRE[0], -6.0 - CENTRE[1], theta_max=1.0, theta_rate_max=100.0)
+        total = 0.0
+        for tk in t:
+            roll, rate = a * math.sin(w * tk), a * w * math.cos(w * tk)
+            theta = law.command(roll, 0.0, rate, 0.0, U)
+            m4 = foil.forces(HullMotion((0, 0, roll, 0, 0), (0, 0, rate, 0, 0)), theta)["roll_moment"]
+            total += m4 * rate
+        work[kd] = total / t.size  # mean power of the foil's roll moment [W]
+    assert work[0.0] < 0.0 and work[0.25] < work[0.0] and work[0.5] < work[0.25]
+    # linear: the anti-roll part of the damping grows linearly with k_d (G |z_f - z_r| k_d, small angles)
+    assert abs((work[0.5] - work[0.0]) / (work[0.25] - work[0.0]) - 2.0) < 0.05
+    G, dz = foil.linear_gain(), 5.0
+    expected = -(G * dz * 0.25) * (a * w) ** 2 / 2  # extra mean power of -k_d G dz rate^2
+    assert abs((work[0.25] - work[0.0]) / expected - 1) < 0.05
+
+
+def test_foil_controller_fmu_commands_the_laws_theta(fmus):
+    u = Unit(fmus["foil_controller"], "ctrl")
+    u.start(feathering=0.5, k_roll=0.1, k_roll_rate=0.5, foil_arm_x=0.3, foil_arm_z=-5.0, speed=U,
+            theta_max=1.0, theta_rate_max=100.0)
+    law = AntiRollPitchLaw(0.5, 0.1, 0.5, 0.3, -5.0, theta_max=1.0, theta_rate_max=100.0)
+    for k in range(20):
+        values = dict(roll=0.05 * math.sin(0.3 * k), sway_velocity=0.2 * math.cos(0.2 * k),
+                      roll_velocity=0.1 * math.sin(0.5 * k), yaw_velocity=0.01 * math.cos(0.4 * k))
+        u.set(**values)
+        u.slave.doStep(0.05 * k, 0.05)
+        expected = law.step(values["roll"], values["sway_velocity"], values["roll_velocity"],
+                            values["yaw_velocity"], U, 0.05)
+        assert u.get("theta")[0] == pytest.approx(expected, rel=1e-12, abs=1e-15)
+    u.close()
+
