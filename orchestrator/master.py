@@ -358,6 +358,23 @@ class CoSimulation:
                 "water_density": float(self.db.dataset.attrs.get("rho", 1025.0)), "speed": self.speed,
                 **sea_parameters(self.scenario, self.length)}
 
+    def vertical_foil_parameters(self, wing=None):
+        """The VerticalFoil FMU's parameters for a wing section (its centre at x_position, y_position, depth)."""
+        w = wing or self.scenario.wing
+        p = self.wing_parameters(w)
+        p.pop("include_thrust_moment")
+        p.update(dihedral_deg=w.dihedral_deg, y_position=w.y_position)
+        return p
+
+    def foil_controller_parameters(self, controller=None, wing=None):
+        """The FoilController FMU's parameters: the anti-roll law's gains, the foil's arms from its section."""
+        c = controller or self.scenario.controller
+        w = wing or self.scenario.wing
+        return {"feathering": c.feathering, "k_roll": c.k_roll, "k_roll_rate": c.k_roll_rate,
+                "foil_arm_x": w.x_position - self.x_r, "foil_arm_z": -w.depth - self.z_r,
+                "theta_max": math.radians(c.theta_max_deg), "theta_rate_max": math.radians(c.theta_rate_max_deg),
+                "speed": self.speed}
+
     def controller_gains(self, controller=None, wing=None):
         c = controller or self.scenario.controller
         if c.gains is not None:
@@ -404,6 +421,11 @@ class CoSimulation:
             params = self.hull_parameters()
         elif unit.kind == "wing":
             params = self.wing_parameters(unit.wing)
+        elif unit.kind == "vertical_foil":
+            params = self.vertical_foil_parameters(unit.wing)
+        elif unit.kind == "foil_controller":
+            driven = system.wing_of(unit.name, connections)
+            params = self.foil_controller_parameters(unit.controller, system.units[driven].wing if driven else None)
         elif unit.kind == "controller":
             driven = system.wing_of(unit.name, connections)
             wing = system.units[driven].wing if driven and system.units[driven].kind == "wing" else None

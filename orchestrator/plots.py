@@ -103,12 +103,50 @@ def _window(ds, seconds=200.0):
     return ds.where(ds.time >= max(t[0], t[-1] - seconds), drop=True)
 
 
+def _thrust_axis(ax, t, w, summary):
+    ax.plot(t, w.thrust / 1e3, color="C3", lw=0.8)
+    ax.axhline(summary.get("mean_thrust_N", 0.0) / 1e3, color="k", ls="--",
+               label=f"mean {summary.get('mean_thrust_N', 0.0) / 1e3:.2f} kN")
+    ax.set_ylabel("thrust [kN]")
+    ax.legend(fontsize=8, loc="upper right")
+
+
+def _plot_vertical_foil_time_series(w, summary, path):
+    """The vertical foil's run: roll with and without the foil, the foil's inflow, its angles, thrust."""
+    import numpy as np
+
+    t = w.time.values
+    fig, axes = plt.subplots(4, 1, figsize=(11, 9.2), sharex=True, constrained_layout=True)
+    axes[0].plot(t, np.degrees(w["roll"]), label="roll with the foil")
+    if "roll_without_wing" in w:
+        axes[0].plot(t, np.degrees(w.roll_without_wing), "--", label="roll without the foil")
+    axes[0].set_ylabel("roll [deg]")
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[1].plot(t, w.incident_normal_velocity, color="C2", label="incident transverse velocity")
+    axes[1].plot(t, w.foil_normal_velocity, color="C4", lw=0.8, label="foil's transverse velocity")
+    axes[1].set_ylabel("[m/s]")
+    axes[1].legend(fontsize=8, loc="upper right")
+    axes[2].plot(t, np.degrees(w.angle_of_attack), label="angle of attack")
+    if "theta" in w:
+        axes[2].plot(t, np.degrees(w.theta), lw=0.8, label="theta")
+    axes[2].set_ylabel("[deg]")
+    axes[2].legend(fontsize=8, loc="upper right")
+    _thrust_axis(axes[3], t, w, summary)
+    axes[-1].set_xlabel("time [s]")
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+    return Path(path)
+
+
 def plot_time_series(ds, summary, path, wing_arm=None):
     """Fig. 4 style: vertical motion at the wing with and without wing, incident velocity, pitch and alpha, thrust."""
     import numpy as np
 
     w = _window(ds)
     t = w.time.values
+    if "roll_moment" in w and "roll" in w:
+        return _plot_vertical_foil_time_series(w, summary, path)
     has_wing = "thrust" in w
     rows = 4 if has_wing else 2
     fig, axes = plt.subplots(rows, 1, figsize=(11, 2.3 * rows), sharex=True, constrained_layout=True)
@@ -130,11 +168,7 @@ def plot_time_series(ds, summary, path, wing_arm=None):
         axes[2].plot(t, np.degrees(w.angle_of_attack), label="angle of attack")
         axes[2].set_ylabel("[deg]")
         axes[2].legend(fontsize=8, loc="upper right")
-        axes[3].plot(t, w.thrust / 1e3, color="C3", lw=0.8)
-        axes[3].axhline(summary.get("mean_thrust_N", 0.0) / 1e3, color="k", ls="--",
-                        label=f"mean {summary.get('mean_thrust_N', 0.0) / 1e3:.2f} kN")
-        axes[3].set_ylabel("thrust [kN]")
-        axes[3].legend(fontsize=8, loc="upper right")
+        _thrust_axis(axes[3], t, w, summary)
     else:
         axes[1].plot(t, np.degrees(w.pitch))
         axes[1].set_ylabel("pitch [deg]")

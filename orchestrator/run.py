@@ -48,7 +48,7 @@ def run_scenario(scenario: Scenario, out_dir=None, progress=False, source="scena
         record = sim.run(progress=progress, checkpoint=checkpoint if checkpoint_every else None,
                          checkpoint_every=checkpoint_every or 600.0, resume=checkpoint if resume else None)
         bare = None
-        has_wing = any(u.acts_as == "wing" for u in sim.system.units.values())
+        has_wing = any(u.acts_as in ("wing", "vertical_foil") for u in sim.system.units.values())
         sections = list(sim.wing_sections().values())
         arm = sections[0].x_position - sim.x_r if sections else None  # the (first) wing's arm, for the plots
         if has_wing and scenario.simulation.compare_without_wing and not record.failed:

@@ -144,6 +144,10 @@ class Wing(_Section):
     unsteady: bool = False
     chi: float = Field(default=1.0, gt=0, le=2)
     include_thrust_moment: bool = True
+    dihedral_deg: float = Field(default=90.0, ge=-90, le=90, description="kind vertical_foil: 0 span horizontal, "
+                                "90 span vertical (the bow wing, kind wing, is horizontal)")
+    y_position: float = Field(default=0.0, description="kind vertical_foil: centre y, port + [m] (depth is "
+                              "the centre's depth)")
 
 
 class ControllerFMU(_Section):
@@ -154,8 +158,10 @@ class ControllerFMU(_Section):
 
 
 class Controller(_Section):
-    law: Literal["paper", "state_feedback"] = "paper"
+    law: Literal["paper", "state_feedback", "anti_roll"] = "paper"
     feathering: float = Field(default=0.5, ge=0, le=1, description="w of the paper's law")
+    k_roll: float = Field(default=0.0, description="kind foil_controller: theta per rad of roll [-]")
+    k_roll_rate: float = Field(default=0.0, description="kind foil_controller: theta per rad/s of roll rate [s]")
     gains: Optional[list[float]] = Field(default=None, description="state feedback K on heave, pitch, rates")
     motion_weight: list[float] = Field(default=[1.0, 100.0], description="LQR weights on heave, pitch")
     theta_weight: float = Field(default=1.0, gt=0, description="LQR weight on theta")
@@ -203,7 +209,8 @@ class Simulation(_Section):
 class SystemUnit(_Section):
     """One unit of a ``system:``: a built-in ``kind`` or an ``fmu`` file, with parameter values."""
 
-    kind: Optional[Literal["hull", "wing", "controller", "prescribed_motion"]] = Field(
+    kind: Optional[Literal["hull", "wing", "controller", "prescribed_motion", "vertical_foil",
+                           "foil_controller"]] = Field(
         default=None, description="built-in unit (its parameters come from the scenario's sections)")
     fmu: Optional[str] = Field(default=None, description="an FMI 2.0 co-simulation FMU file instead of a kind")
     role: Optional[Literal["hull", "wing", "controller"]] = Field(
@@ -224,10 +231,10 @@ class SystemUnit(_Section):
         if (self.kind is None) == (self.fmu is None):
             raise ValueError("give a built-in kind (hull, wing, controller, prescribed_motion) or an fmu file, "
                              "not both and not neither")
-        if self.wing is not None and self.kind != "wing":
-            raise ValueError("a 'wing' section belongs to a unit of kind wing")
-        if self.controller is not None and self.kind != "controller":
-            raise ValueError("a 'controller' section belongs to a unit of kind controller")
+        if self.wing is not None and self.kind not in ("wing", "vertical_foil"):
+            raise ValueError("a 'wing' section belongs to a unit of kind wing or vertical_foil")
+        if self.controller is not None and self.kind not in ("controller", "foil_controller"):
+            raise ValueError("a 'controller' section belongs to a unit of kind controller or foil_controller")
         if self.kind is not None and (self.variables or self.role):
             raise ValueError("'variables' and 'role' belong to an fmu unit")
         if self.controller is not None and self.controller.fmu is not None:

@@ -26,7 +26,9 @@ from .foreign import CONTROLLER_ROLES, controller_inputs
 from .scenario import ScenarioError
 
 #: the built-in unit kinds and the FMU each one is (fmus/build.py UNITS)
-BUILT_IN_KINDS = ("hull", "wing", "controller", "prescribed_motion")
+BUILT_IN_KINDS = ("hull", "wing", "controller", "prescribed_motion", "vertical_foil", "foil_controller")
+#: kinds the comparison run without the wings leaves out (foils and their controllers)
+FOIL_KINDS = ("wing", "controller", "vertical_foil", "foil_controller")
 
 #: outputs of the built-in kinds the master records (every one of them also reaches the results)
 RECORDED = {
@@ -36,6 +38,10 @@ RECORDED = {
     "wing": ("heave_force", "pitch_moment", "thrust", "lift", "drag", "angle_of_attack", "inflow_angle",
              "pivot_torque", "actuator_power", "wing_vertical_velocity", "wing_vertical_displacement",
              "incident_vertical_velocity", "stalled"),
+    "vertical_foil": ("sway_force", "heave_force", "roll_moment", "pitch_moment", "yaw_moment", "thrust", "lift",
+                      "drag", "angle_of_attack", "inflow_angle", "pivot_torque", "actuator_power",
+                      "foil_normal_velocity", "foil_normal_displacement", "incident_normal_velocity", "stalled"),
+    "foil_controller": ("theta",),
     "prescribed_motion": ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration",
                           "pitch_acceleration", "theta"),
 }
@@ -93,7 +99,7 @@ class System:
     def without_wings(self):
         """The same system with its wings and controllers (built-in, or FMUs in those roles) left out:
         the bare hull in the same sea, for the comparison run."""
-        gone = {n for n, u in self.units.items() if u.acts_as in ("wing", "controller")}
+        gone = {n for n, u in self.units.items() if u.acts_as in FOIL_KINDS}
         return System({n: u for n, u in self.units.items() if n not in gone},
                       [c for c in self.connections if c.source not in gone and c.target not in gone], self.source,
                       self.step, self.stop)
@@ -101,7 +107,7 @@ class System:
     def wing_of(self, controller, connections):
         """The wing unit a controller drives (None if it drives none), from the checked connections."""
         for c in connections:
-            if c.source == controller and self.units[c.target].acts_as == "wing":
+            if c.source == controller and self.units[c.target].acts_as in ("wing", "vertical_foil"):
                 return c.target
         return None
 

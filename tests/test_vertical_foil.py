@@ -93,3 +93,22 @@ def test_foil_controller_fmu_commands_the_laws_theta(fmus):
         assert u.get("theta")[0] == pytest.approx(expected, rel=1e-12, abs=1e-15)
     u.close()
 
+
+def test_bow_quartering_scenario_runs_through_the_system_master_and_the_foil_reduces_roll(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    from flapfoil.orchestrator.run import run_scenario
+    from flapfoil.orchestrator.scenario import load_scenario
+
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path / "cache"))
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "vertical_foil_bow_quartering.yaml"
+    scenario = load_scenario(path, ["simulation.duration=300", "sea.components=80"])
+    summary, dataset, _ = run_scenario(scenario, tmp_path / "out", progress=False, source=str(path))
+    assert summary["status"] == "ok"
+    # the foil damps roll (linear reference: about half, docs/lateral_motions.md) and pushes forward
+    assert summary["roll_significant_rad"] < 0.7 * summary["roll_significant_without_wing_rad"]
+    assert summary["mean_thrust_N"] > 0.0
+    assert summary["roll_moment_rms_N_m"] > 0.0
+    # the foil's roll moment opposes the roll rate on average: it takes energy out of the roll
+    assert float(np.mean(dataset["roll_moment"].values * dataset["roll_velocity"].values)) < 0.0
+    assert (tmp_path / "out" / "timeseries.png").is_file()
