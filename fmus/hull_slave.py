@@ -138,17 +138,10 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
             damping[1, 1] = float(self.roll_damping_b44)
         else:
             raise ValueError(f"roll_damping_model = {model}: expected 0 (Ikeda) or 1 (linear roll_damping_b44)")
-        bare = hull_time_domain.CumminsModel(fit)
-        inertia = bare.inertia()
-        stiffness = np.zeros((3, 3))
-        zeta = float(self.restoring_damping_ratio)
-        for i, period in ((0, float(self.sway_restoring_period)), (2, float(self.yaw_restoring_period))):
-            if period < 0:
-                raise ValueError(f"{('sway', '', 'yaw')[i]}_restoring_period = {period}: expected >= 0 s (0: none)")
-            if period > 0:
-                w = 2 * np.pi / period
-                stiffness[i, i] = inertia[i, i] * w**2 - bare.speed_stiffness[i, i]
-                damping[i, i] += 2 * zeta * inertia[i, i] * w
+        held_damping, stiffness = hull_time_domain.course_keeping(
+            hull_time_domain.CumminsModel(fit), self.sway_restoring_period, self.yaw_restoring_period,
+            self.restoring_damping_ratio)
+        damping = damping + held_damping
         cm = hull_time_domain.CumminsModel(fit, damping, stiffness)
         excitation = hull_time_domain.excitation_at_headings(fit["excitation_table"], sea.omega, sea.heading_deg,
                                                              cm.dofs)

@@ -7,12 +7,17 @@ the step (direct feedthrough), like the Wing FMU.  The build replaces ``_flapfoi
 content-hashed name.
 """
 
+import operator
+
 from pythonfmu import DefaultExperiment, Fmi2Slave
 
 from _flapfoil_embedded import constants, fmu_support, oriented_foil, waves, wing
 
 LIFT_MODELS = {0: "linear", 1: "naca0012_static"}
 MODES = ("sway", "heave", "roll", "pitch", "yaw")
+_DISPLACEMENTS = operator.itemgetter(*MODES)
+_VELOCITIES = operator.itemgetter(*(m + "_velocity" for m in MODES))
+_ACCELERATIONS = operator.itemgetter(*(m + "_acceleration" for m in MODES))
 UNITS = {"sway": "m", "heave": "m", "roll": "rad", "pitch": "rad", "yaw": "rad"}
 
 OUTPUTS = (("sway_force", "transverse force of the foil on the hull, +y port", "N"),
@@ -33,6 +38,10 @@ OUTPUTS = (("sway_force", "transverse force of the foil on the hull, +y port", "
            ("foil_normal_displacement", "z_n: the hull's displacement of the foil's centre along n", "m"),
            ("incident_normal_velocity", "incident orbital velocity along n at the foil's centre", "m/s"),
            ("stalled", "1 when the effective angle exceeds the stall angle", "1"))
+
+
+#: the outputs the model's dict gives (the others are set here)
+_FROM_MODEL = tuple(name for name, _, _ in OUTPUTS if name != "incident_normal_velocity")
 
 
 class VerticalFoil(fmu_support.SlaveSupport, Fmi2Slave):
@@ -94,14 +103,11 @@ class VerticalFoil(fmu_support.SlaveSupport, Fmi2Slave):
         theta_rate = (float(self.theta) - self._theta_prev) / dt if dt > 0 else 0.0
         theta_acc = (theta_rate - self._theta_rate_prev) / dt if dt > 0 else 0.0
         get = self.__dict__
-        motion = oriented_foil.HullMotion(tuple(get[m] for m in MODES), tuple(get[m + "_velocity"] for m in MODES),
-                                          tuple(get[m + "_acceleration"] for m in MODES))
+        motion = oriented_foil.HullMotion(_DISPLACEMENTS(get), _VELOCITIES(get), _ACCELERATIONS(get))
         if dt > 0 and f.wing.unsteady:
             f.wing.advance_unsteady(f.kinematics(motion, self.theta, theta_rate, theta_acc, (v_y, v_z)), dt)
         out = f.forces(motion, self.theta, theta_rate, theta_acc, (v_y, v_z))
-        for name, _, _ in OUTPUTS:
-            if name in out:
-                get[name] = out[name]
+        get.update({name: out[name] for name in _FROM_MODEL})
         self.incident_normal_velocity = f.sin_g * v_y + f.cos_g * v_z
         self.theta_rate = theta_rate
         self._theta_prev = float(self.theta)

@@ -162,3 +162,23 @@ def design_lqr_gains(mass, damping, stiffness, wing_gain, wing_arm, speed, motio
     Q = np.diag([qh, qp, qh, qp])
     K, _, _ = control.lqr(A, Bu, Q, np.array([[theta_weight]]))
     return tuple(float(k) for k in np.asarray(K).ravel())
+
+
+def design_anti_roll_lqr(roll_inertia, roll_damping, roll_stiffness, moment_per_theta, roll_weight=1.0,
+                         roll_rate_weight=1.0, theta_weight=1.0):
+    """LQR gains (k_roll, k_roll_rate) of :class:`AntiRollPitchLaw`'s anti-roll term (python-control; offline).
+
+    Plant, roll alone at its natural frequency: I phi'' + B phi' + C phi = m_theta theta, with I the free ship's
+    effective roll inertia, B its roll damping (wave, viscous, and the foil's own under the thrust law), C the roll
+    restoring and m_theta the foil's roll moment per radian of theta, -(z_f - z_r) G.  Cost: integral of
+    q_roll phi^2 + q_rate phi'^2 + r theta^2; theta = -k_roll phi - k_roll_rate phi'.
+    """
+    import control
+
+    i, b, c, m = (float(v) for v in (roll_inertia, roll_damping, roll_stiffness, moment_per_theta))
+    A = np.array([[0.0, 1.0], [-c / i, -b / i]])
+    B = np.array([[0.0], [m / i]])
+    K, _, _ = control.lqr(A, B, np.diag([float(roll_weight), float(roll_rate_weight)]),
+                          np.array([[float(theta_weight)]]))
+    k = np.asarray(K).ravel()
+    return float(k[0]), float(k[1])

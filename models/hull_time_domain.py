@@ -156,6 +156,25 @@ class CumminsModel:
         return out
 
 
+def course_keeping(model: CumminsModel, sway_period=0.0, yaw_period=0.0, damping_ratio=0.7):
+    """(damping, stiffness) (3, 3) of a soft sway restoring and an idealised autopilot for a sway-roll-yaw model.
+
+    Sway alone and yaw alone get the natural periods given [s] (0: none) with the infinite-frequency inertia and
+    the fraction of critical ``damping_ratio``; the yaw spring also cancels the model's own yaw stiffness (at
+    speed, strip theory's -U^2 A22 / w^2 in A66: the Munk moment that makes the bare hull directionally unstable).
+    """
+    inertia = model.inertia()
+    damping, stiffness = np.zeros((3, 3)), np.zeros((3, 3))
+    for i, period in ((0, float(sway_period)), (2, float(yaw_period))):
+        if period < 0:
+            raise ValueError(f"{('sway', '', 'yaw')[i]}_restoring_period = {period}: expected >= 0 s (0: none)")
+        if period > 0:
+            w = 2 * math.pi / period
+            stiffness[i, i] = inertia[i, i] * w**2 - model.speed_stiffness[i, i]
+            damping[i, i] = 2 * float(damping_ratio) * inertia[i, i] * w
+    return damping, stiffness
+
+
 def load_fits(payload: dict):
     """{speed [m/s]: fit dict} from the JSON payload of :func:`radiation_fit.save_fits`."""
     return {float(f["speed_m_s"]): f for f in payload["fits"]}
@@ -207,6 +226,7 @@ class TimeDomainHull:
         self._quadratic = None
         if quadratic_damping is not None and np.any(np.asarray(quadratic_damping) != 0):
             self._quadratic = np.asarray(quadratic_damping, dtype=float)
+            self._quadratic_terms = [(i, float(b)) for i, b in enumerate(self._quadratic) if b != 0.0]
         self._v = np.zeros(n + d)
         self._v_next = np.zeros(n + d)
         self.time = 0.0
@@ -291,10 +311,12 @@ class TimeDomainHull:
             v[4] = external_force[0]
             v[5] = external_force[1]
         else:
-            v[2 * d:3 * d] = external_force
+            for i in range(d):
+                v[2 * d + i] = external_force[i]
         if self._quadratic is not None:
-            rate = v[d:2 * d]
-            v[2 * d:3 * d] -= self._quadratic * rate * np.abs(rate)
+            for i, b in self._quadratic_terms:  # -B2 q'|q'| from the rates at the start of the step
+                r = v[d + i]
+                v[2 * d + i] -= b * r * abs(r)
         np.dot(self._step_matrix, v, out=out)
         out += w
         self._v, self._v_next = out, v

@@ -371,3 +371,23 @@ def lateral_hull_data_set(db: LateralDatabase, speeds):
                                        "at_omega_rad_s": wn}
         fits.append(f)
     return {"format": FIT_FORMAT, "hull": db.hull_name, "dofs": list(LATERAL), "fits": fits}
+
+
+def anti_roll_lqr_gains(db: LateralDatabase, foil, feathering, speed, roll_weight=1.0, roll_rate_weight=1.0,
+                        theta_weight=1.0, roll_amplitude=math.radians(5.0)):
+    """(k_roll, k_roll_rate) of the vertical foil's anti-roll term by LQR (:func:`~.controllers.design_anti_roll_lqr`)
+    on roll alone at the free ship's natural frequency: the free ship's effective inertia, the BEM roll damping
+    plus Ikeda's equivalent linear damping at ``roll_amplitude`` (the paper ship) plus the foil's own
+    (1 - w) G / U (z_f - z_r)^2, the roll restoring, and the foil's roll moment per radian of theta."""
+    from .controllers import design_anti_roll_lqr
+
+    wn = roll_natural_frequency(db, speed, coupled=True)
+    inertia = roll_inertia(db, speed, wn, coupled=True)
+    wave = float(db.radiation(speed, [wn])[1][0, ROLL, ROLL])
+    viscous = paper_ship_ikeda(db).equivalent_linear(wn, roll_amplitude, speed) if db.hull_name == "paper_ship" else 0.0
+    G, U = foil.linear_gain(), foil.speed
+    arm = foil.normal_row[2]  # d z_n / d roll = -(z_f - z_r) for the vertical foil
+    own = (1 - feathering) * G / U * arm**2
+    c44 = float(db.restoring_matrix()[ROLL, ROLL])
+    return design_anti_roll_lqr(inertia, wave + viscous + own, c44, arm * G, roll_weight, roll_rate_weight,
+                                theta_weight)

@@ -448,11 +448,12 @@ def cmd_sweep(args):
 
 
 def cmd_fmu_docs(args):
+    from flapfoil.fmus.build import UNITS
     from flapfoil.fmus.docs import fmu_documentation
 
     from .fmu_cache import ensure_fmu
 
-    text = fmu_documentation([ensure_fmu(u)[0] for u in ("hull", "wing", "controller", "prescribed_motion")])
+    text = fmu_documentation([ensure_fmu(u)[0] for u in UNITS])
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(text)
     print(f"wrote {args.out}")

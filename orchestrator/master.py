@@ -370,7 +370,22 @@ class CoSimulation:
         """The FoilController FMU's parameters: the anti-roll law's gains, the foil's arms from its section."""
         c = controller or self.scenario.controller
         w = wing or self.scenario.wing
-        return {"feathering": c.feathering, "k_roll": c.k_roll, "k_roll_rate": c.k_roll_rate,
+        k_roll, k_roll_rate = c.k_roll, c.k_roll_rate
+        if c.law == "anti_roll_lqr":
+            from flapfoil.models.lateral_hydrodynamics import default_lateral_database_path, load_lateral_database
+            from flapfoil.models.lateral_seakeeping import anti_roll_lqr_gains
+            from flapfoil.models.oriented_foil import OrientedFoil
+            from flapfoil.models.wing import WingGeometry
+
+            db = load_lateral_database(default_lateral_database_path(self.db.dataset.attrs.get("hull", "paper_ship")))
+            foil = OrientedFoil(WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction),
+                                (w.x_position, w.y_position, -w.depth), w.dihedral_deg, self.speed,
+                                (self.x_r, self.z_r), w.lift_model, w.chi)
+            k_roll, k_roll_rate = anti_roll_lqr_gains(db, foil, c.feathering, self.speed, *c.motion_weight,
+                                                      c.theta_weight)
+        elif c.law not in ("anti_roll", "paper"):
+            raise ScenarioError(f"controller.law = {c.law!r}: a foil_controller takes anti_roll or anti_roll_lqr")
+        return {"feathering": c.feathering, "k_roll": k_roll, "k_roll_rate": k_roll_rate,
                 "foil_arm_x": w.x_position - self.x_r, "foil_arm_z": -w.depth - self.z_r,
                 "theta_max": math.radians(c.theta_max_deg), "theta_rate_max": math.radians(c.theta_rate_max_deg),
                 "speed": self.speed}

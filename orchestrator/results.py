@@ -21,6 +21,10 @@ from flapfoil.models.constants import KILOPOND
 UNITS = {
     "heave": ("m", "heave of the rotation centre, +z up"), "pitch": ("rad", "pitch, bow down +"),
     "heave_velocity": ("m/s", "heave rate"), "pitch_velocity": ("rad/s", "pitch rate"),
+    "roll": ("rad", "roll, starboard down +"), "roll_velocity": ("rad/s", "roll rate"),
+    "sway": ("m", "sway of the rotation centre, +y port"), "yaw": ("rad", "yaw, bow to port +"),
+    "roll_moment": ("N m", "roll moment of the foil about the rotation centre"),
+    "sway_force": ("N", "transverse force of the foil on the hull"),
     "heave_acceleration": ("m/s2", "heave acceleration"), "pitch_acceleration": ("rad/s2", "pitch acceleration"),
     "wave_elevation": ("m", "incident wave elevation at midship"), "theta": ("rad", "wing self-pitch, nose up +"),
     "heave_force": ("N", "vertical force of the wing on the hull"),
@@ -72,7 +76,7 @@ def record_to_dataset(record, scenario, stride=1, bare=None):
         unit, long_name = UNITS.get(var, ("", var))
         data[name] = ("time", values[sl], {"units": unit, "long_name": long_name, "unit": source})
     if bare is not None:
-        for var in ("heave", "pitch", "heave_velocity", "pitch_velocity"):
+        for var in ("heave", "pitch", "heave_velocity", "pitch_velocity", "roll", "roll_velocity"):
             key = "hull." + var
             if key in bare.columns:
                 unit, long_name = UNITS[var]

@@ -158,7 +158,10 @@ class ControllerFMU(_Section):
 
 
 class Controller(_Section):
-    law: Literal["paper", "state_feedback", "anti_roll"] = "paper"
+    law: Literal["paper", "state_feedback", "anti_roll", "anti_roll_lqr"] = Field(
+        default="paper", description="kind controller: paper, state_feedback; kind foil_controller: anti_roll "
+                                     "(k_roll, k_roll_rate given), anti_roll_lqr (both by LQR with motion_weight "
+                                     "on roll and roll rate, theta_weight)")
     feathering: float = Field(default=0.5, ge=0, le=1, description="w of the paper's law")
     k_roll: float = Field(default=0.0, description="kind foil_controller: theta per rad of roll [-]")
     k_roll_rate: float = Field(default=0.0, description="kind foil_controller: theta per rad/s of roll rate [s]")

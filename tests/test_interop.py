@@ -150,9 +150,10 @@ def test_fmus_pass_fmpy_and_the_fmu_manipulation_toolbox_checker(unit):
 
 
 def test_fmu_documentation_is_generated_from_the_model_descriptions():
+    from flapfoil.fmus.build import UNITS
     from flapfoil.fmus.docs import fmu_documentation
 
-    text = fmu_documentation([ensure_fmu(u)[0] for u in ("hull", "wing", "controller", "prescribed_motion")])
+    text = fmu_documentation([ensure_fmu(u)[0] for u in UNITS])
     assert (ROOT / "docs" / "fmus.md").read_text() == text, "docs/fmus.md is stale: run `flapfoil fmu docs`"
 
 

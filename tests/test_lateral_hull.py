@@ -107,11 +107,7 @@ def test_oblique_regular_wave_roll_of_the_hull_fmu_is_the_frequency_domain_rao(h
     # hold it, and the frequency-domain model gets the same terms
     b44 = 1.0e6
     omega, height = 0.6, 0.5
-    fit = htd.CumminsModel(fit_lateral(db, U).to_dict())
-    inertia, zeta = np.diag(fit.inertia()), 0.7
-    w_s, w_y = 2 * math.pi / 100.0, 2 * math.pi / 20.0
-    stiffness = np.diag([inertia[0] * w_s**2, 0.0, inertia[2] * w_y**2 - fit.speed_stiffness[2, 2]])
-    damping = np.diag([2 * zeta * inertia[0] * w_s, 0.0, 2 * zeta * inertia[2] * w_y])
+    damping, stiffness = htd.course_keeping(htd.CumminsModel(fit_lateral(db, U).to_dict()), 100.0, 20.0, 0.7)
     rao = lateral_raos(db, U, 150.0, [omega], viscous_roll_damping=b44, extra_damping=damping,
                        extra_stiffness=stiffness)
     u = Unit(hull_fmu)

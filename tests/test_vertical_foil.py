@@ -112,3 +112,109 @@ def test_bow_quartering_scenario_runs_through_the_system_master_and_the_foil_red
     # the foil's roll moment opposes the roll rate on average: it takes energy out of the roll
     assert float(np.mean(dataset["roll_moment"].values * dataset["roll_velocity"].values)) < 0.0
     assert (tmp_path / "out" / "timeseries.png").is_file()
+
+
+def test_co_simulation_roll_in_small_waves_is_the_frequency_domain_models_with_and_without_the_foil(monkeypatch,
+                                                                                                     tmp_path):
+    # the scenario in small waves (Hs 0.5 m) with linear viscous roll damping: the co-simulation's roll, with
+    # and without the foil, against the frequency-domain model of the same realisation (each component's
+    # RAO: lateral_raos with the autopilot's and the linearised foil's terms, the anti-roll term included),
+    # summed in time over the same window
+    from pathlib import Path
+
+    from flapfoil.models import hull_time_domain as htd
+    from flapfoil.models.lateral_hydrodynamics import default_lateral_database_path, load_lateral_database
+    from flapfoil.models.lateral_seakeeping import lateral_raos, vertical_foil_terms
+    from flapfoil.models.radiation_fit import fit_lateral
+    from flapfoil.orchestrator.master import CoSimulation, sea_components
+    from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
+
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path / "cache"))
+    b44 = 5.0e5
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "vertical_foil_bow_quartering.yaml"
+    scenario = load_scenario(path, ["simulation.duration=900", "sea.hs=0.5", "ship.roll_damping=linear",
+                                    f"ship.roll_damping_b44={b44}"])
+    sim = CoSimulation(scenario, check_against_hull(scenario))
+    runs = {"with": sim.run(), "without": sim.run(with_wing=False)}
+    db = load_lateral_database(default_lateral_database_path("paper_ship"))
+    speed = sim.speed
+    waves = sea_components(scenario, sim.length)
+    w, we = waves.omega, waves.encounter_frequency(speed)
+    ok = (w >= db.omega[0]) & (w <= db.omega[-1])
+    sh = scenario.ship
+    held_d, held_c = htd.course_keeping(htd.CumminsModel(fit_lateral(db, speed).to_dict()), sh.sway_restoring_period,
+                                        sh.yaw_restoring_period, sh.restoring_damping_ratio)
+    section = scenario.system.units["foil"].wing
+    foil = OrientedFoil(position=(section.x_position, 0.0, -section.depth), dihedral_deg=90.0, speed=speed,
+                        rotation_centre=(sim.x_r, sim.z_r))
+    law = scenario.system.units["foil_controller"].controller
+    d, c, f = vertical_foil_terms(db, foil, law.feathering, w[ok], speed, 150.0)
+    J = foil.normal_row[[0, 2, 4]]
+    d = d + foil.linear_gain() * law.k_roll_rate * np.outer(J, [0.0, 1.0, 0.0])  # theta = ... - k_d roll rate
+    eta = waves.complex_amplitudes(0.0)[ok]
+    for label, extra in (("without", {}), ("with", {"extra_damping": d, "extra_stiffness": c,
+                                                     "extra_excitation": f})):
+        extra_d = held_d + extra.pop("extra_damping", 0.0)
+        extra_c = held_c + extra.pop("extra_stiffness", 0.0)
+        rao = lateral_raos(db, speed, 150.0, w[ok], viscous_roll_damping=b44, extra_damping=extra_d,
+                           extra_stiffness=extra_c, **extra)
+        record = runs[label]
+        assert not record.failed, record.failed
+        t = record.time
+        keep = t >= 300.0
+        linear = np.real(np.exp(1j * np.outer(t[keep], we[ok])) @ (eta * rao["roll"].values))
+        cosim = record.columns["hull.roll"][keep]
+        assert abs(np.std(cosim) / np.std(linear) - 1) < 0.05, label
+        assert np.corrcoef(cosim, linear)[0, 1] > 0.99, label
+
+
+def test_anti_roll_lqr_gains_minimise_the_quadratic_cost_of_the_roll_plant():
+    # the cost from a heel of the closed loop with gains K (a Lyapunov equation) is least at the LQR gains,
+    # and there equals x0' P x0 of the Riccati solution
+    import control
+    from scipy.linalg import solve_continuous_lyapunov
+
+    from flapfoil.models.controllers import design_anti_roll_lqr
+
+    i, b, c, m = 3.0e6, 8.0e5, 4.5e6, 1.7e6
+    q, r = np.diag([1.0, 4.0]), 2.0
+    k = np.array(design_anti_roll_lqr(i, b, c, m, q[0, 0], q[1, 1], r))
+    A = np.array([[0.0, 1.0], [-c / i, -b / i]])
+    B = np.array([[0.0], [m / i]])
+    x0 = np.array([0.1, 0.0])
+
+    def cost(gains):
+        closed = A - B @ gains[None, :]
+        X = solve_continuous_lyapunov(closed.T, -(q + r * np.outer(gains, gains)))
+        return float(x0 @ X @ x0)
+
+    best = cost(k)
+    for j in range(2):
+        for f in (0.9, 1.1):
+            g = k.copy()
+            g[j] *= f
+            assert cost(g) > best
+    P = control.care(A, B, q, np.array([[r]]))[0]
+    assert best == pytest.approx(float(x0 @ P @ x0), rel=1e-8)
+    assert k[1] > 0  # a roll damper: theta against the roll rate
+
+
+def test_the_master_gives_a_foil_controller_the_lqr_gains_of_the_lateral_model():
+    from pathlib import Path
+
+    from flapfoil.models.lateral_hydrodynamics import default_lateral_database_path, load_lateral_database
+    from flapfoil.models.lateral_seakeeping import anti_roll_lqr_gains
+    from flapfoil.orchestrator.master import CoSimulation
+    from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
+
+    law = "system.units.foil_controller.controller"
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "vertical_foil_bow_quartering.yaml"
+    scenario = load_scenario(path, [f"{law}.law=anti_roll_lqr", f"{law}.motion_weight=[1.0,1.0]"])
+    sim = CoSimulation(scenario, check_against_hull(scenario))
+    units = scenario.system.units
+    params = sim.foil_controller_parameters(units["foil_controller"].controller, units["foil"].wing)
+    foil = OrientedFoil(position=(0.0, 0.0, -6.0), dihedral_deg=90.0, speed=sim.speed, rotation_centre=(sim.x_r, sim.z_r))
+    db = load_lateral_database(default_lateral_database_path("paper_ship"))
+    expected = anti_roll_lqr_gains(db, foil, 0.5, sim.speed, 1.0, 1.0, 1.0)
+    assert (params["k_roll"], params["k_roll_rate"]) == pytest.approx(expected, rel=1e-9)
+    assert params["k_roll"] > 0 and params["k_roll_rate"] > 0  # a roll spring and a roll damper
