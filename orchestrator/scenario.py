@@ -209,6 +209,10 @@ class Simulation(_Section):
         return self
 
 
+#: the vertical foil's controller laws (kind foil_controller)
+ANTI_ROLL_LAWS = ("anti_roll", "anti_roll_lqr")
+
+
 class SystemUnit(_Section):
     """One unit of a ``system:``: a built-in ``kind`` or an ``fmu`` file, with parameter values."""
 
@@ -242,6 +246,13 @@ class SystemUnit(_Section):
             raise ValueError("'variables' and 'role' belong to an fmu unit")
         if self.controller is not None and self.controller.fmu is not None:
             raise ValueError("a built-in controller unit has no 'controller.fmu': give the unit an fmu instead")
+        law = self.controller.law if self.controller is not None else None
+        if self.kind == "controller" and law in ANTI_ROLL_LAWS:
+            raise ValueError(f"controller.law = {law!r} is the vertical foil's: it belongs to a unit of kind "
+                             "foil_controller; a controller takes paper or state_feedback")
+        if self.kind == "foil_controller" and law == "state_feedback":
+            raise ValueError("controller.law = 'state_feedback' is the bow wing's; a foil_controller takes anti_roll "
+                             "or anti_roll_lqr")
         return self
 
 
@@ -296,6 +307,16 @@ class Scenario(_Section):
                         base = {k: v for k, v in base.items() if k != "fmu"}
                         unit[key] = _deep_merge(base, unit[key])
         return data
+
+    @model_validator(mode="after")
+    def _bow_wing_controller_law(self):
+        """The scenario's own controller section drives the bow wing wherever no unit gives its own: not with
+        the vertical foil's laws."""
+        if self.controller.law in ANTI_ROLL_LAWS and (self.system is None or any(
+                u.kind == "controller" and u.controller is None for u in self.system.units.values())):
+            raise ValueError(f"controller.law = {self.controller.law!r} is the vertical foil's (a system unit of kind "
+                             "foil_controller); the bow wing's controller takes paper or state_feedback")
+        return self
 
     def digest(self) -> str:
         """Hash of what determines the numbers (not the name, description or output folder)."""

@@ -218,3 +218,19 @@ def test_the_master_gives_a_foil_controller_the_lqr_gains_of_the_lateral_model()
     expected = anti_roll_lqr_gains(db, foil, 0.5, sim.speed, 1.0, 1.0, 1.0)
     assert (params["k_roll"], params["k_roll_rate"]) == pytest.approx(expected, rel=1e-9)
     assert params["k_roll"] > 0 and params["k_roll_rate"] > 0  # a roll spring and a roll damper
+
+
+def test_a_controller_law_on_the_wrong_kind_of_unit_is_a_clear_scenario_error():
+    from pathlib import Path
+
+    from flapfoil.orchestrator.scenario import ScenarioError, load_scenario
+
+    scenarios = Path(__file__).resolve().parents[1] / "scenarios"
+    with pytest.raises(ScenarioError, match="vertical foil's"):
+        load_scenario(scenarios / "paper_ss5_10p6kn.yaml", ["controller.law=anti_roll"])
+    with pytest.raises(ScenarioError, match="the bow wing's"):
+        load_scenario(scenarios / "vertical_foil_bow_quartering.yaml",
+                      ["system.units.foil_controller.controller.law=state_feedback"])
+    # the vertical foil's own law is fine where it belongs
+    assert load_scenario(scenarios / "vertical_foil_bow_quartering.yaml", []).system.units[
+        "foil_controller"].controller.law == "anti_roll"
