@@ -23,8 +23,8 @@ UNITS = {
     "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1}, "rad/s": {"rad": 1, "s": -1},
     "m/s2": {"m": 1, "s": -2}, "rad/s2": {"rad": 1, "s": -2}, "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3}, "1": {}, "m2": {"m": 2},
-    "kg/m3": {"kg": 1, "m": -3}, "m2/s": {"m": 2, "s": -1}, "rad/m": {"rad": 1, "m": -1},
-    "rad.s/m": {"rad": 1, "s": 1, "m": -1},
+    "N.m.s": {"kg": 1, "m": 2, "s": -1}, "kg/m3": {"kg": 1, "m": -3}, "m2/s": {"m": 2, "s": -1},
+    "rad/m": {"rad": 1, "m": -1}, "rad.s/m": {"rad": 1, "s": 1, "m": -1},
     "deg": {"rad": 1, "factor": math.pi / 180.0},  # value in deg x factor = value in rad
 }
 
@@ -77,6 +77,35 @@ class SlaveSupport:
         if kind == "real":
             self.units[name] = unit
 
+    def declare_planform(self):
+        """The foil's planform (the Wing and VerticalFoil FMUs: the same names)."""
+        d = self.declare
+        d("span", "parameter", "wing span b", "m", 6.0)
+        d("root_chord", "parameter", "root chord", "m", 1.0)
+        d("tip_chord", "parameter", "tip chord", "m", 0.5)
+        d("sweep_le_deg", "parameter", "leading-edge sweep (geometry only)", "deg", 9.4)
+        d("pivot_fraction", "parameter", "pivot position from the leading edge, fraction of chord", "1", 1.0 / 3.0)
+
+    def declare_lift_model(self, rotation_centre, kinematic_viscosity=None):
+        """The hull's rotation centre and the foil's lift model (the Wing and VerticalFoil FMUs).
+
+        kinematic_viscosity [m^2/s]: given (the Wing), also dynamic stall (lift_model 2) and the Reynolds
+        number of the NACA 0012 section data, with this nu as the default; the VerticalFoil takes U c_mac / nu."""
+        d = self.declare
+        d("rotation_centre_x", "parameter", "hull rotation centre x from midship", "m", rotation_centre[0])
+        d("rotation_centre_z", "parameter", "hull rotation centre z from the waterline", "m", rotation_centre[1])
+        if kinematic_viscosity is not None:
+            d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall, "
+              "2 NACA 0012 with Leishman-Beddoes dynamic stall", start=0, kind="integer")
+            d("reynolds", "parameter", "Reynolds number of the NACA 0012 section data; 0: U c_mac / nu", "1", 0.0)
+            d("kinematic_viscosity", "parameter", "nu of the water, for the Reynolds number", "m2/s",
+              kinematic_viscosity)
+        else:
+            d("lift_model", "parameter", "0 linear (paper), 1 NACA 0012 static curve with stall", start=0,
+              kind="integer")
+        d("unsteady", "parameter", "1: Wagner lift states and added-mass lift", start=0, kind="integer")
+        d("chi", "parameter", "lift correction factor", "1", 1.0)
+
     def declare_sea(self):
         """The sea parameters every unit that sees the waves takes (the same names in each FMU)."""
         d = self.declare
@@ -92,6 +121,9 @@ class SlaveSupport:
         d("omega_max_factor", "parameter", "highest wave frequency / peak frequency", "1", 5.0)
         d("regular_wave_height", "parameter", "height of the regular wave (sea_state_kind 3)", "m", 1.0)
         d("regular_wave_frequency", "parameter", "absolute frequency of the regular wave", "rad/s", 0.8)
+        d("heading_deg", "parameter", "wave heading: 180 head seas, 90 beam seas from starboard, 0 following",
+          "deg", 180.0)
+        d("spreading_s", "parameter", "cos-2s directional spreading exponent s (0: long-crested)", "1", 0.0)
 
     def sea_components(self, waves):
         """The sea's components from the declared parameters, built by models.waves (one sea everywhere)."""
@@ -102,10 +134,12 @@ class SlaveSupport:
             return waves.WaveComponents([1.0], [0.0], [0.0], [0.0], float(self.ramp_duration))
         if kind == "regular":
             return waves.RegularWave(float(self.regular_wave_height), float(self.regular_wave_frequency),
-                                     0.0, float(self.ramp_duration)).components()
+                                     0.0, float(self.ramp_duration), float(self.heading_deg)).components()
+        spreading = float(self.spreading_s)
         return waves.SeaState.from_parameters(kind, self.significant_wave_height, self.peak_period, self.gamma,
                                               int(self.n_components), int(self.seed), self.ramp_duration,
-                                              self.omega_min_factor, self.omega_max_factor).components()
+                                              self.omega_min_factor, self.omega_max_factor, float(self.heading_deg),
+                                              spreading if spreading > 0 else None).components()
 
     # Fast paths for the per-step calls: every flapfoil variable is a plain attribute of its own name,
     # so the names for a list of value references are looked up once and cached (pythonfmu's own

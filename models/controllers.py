@@ -21,7 +21,12 @@ adds the hull's pitch, theta = theta_law + xi5, so that ship pitch leaves the
 angle of attack (the paper's eq. 1-3 reading).  The limits act on the output,
 the angle the actuator turns the wing relative to the hull.
 
-numpy only at run time (the LQR design is offline): embedded in the controller FMU.
+* :class:`AntiRollPitchLaw` -- the vertical foil's: the paper's thrust law on the foil's transverse
+  velocity plus an anti-roll term, theta = w atan(dz_n/dt / U) - k_p roll - k_d roll rate, with
+  dz_n/dt = sway rate - (z_f - z_r) roll rate + (x_f - x_r) yaw rate formed from what a ship measures
+  (a gyro's roll and yaw rates, the sway velocity of a motion sensor).
+
+numpy only at run time (the LQR design is offline): embedded in the controller FMUs.
 """
 
 from __future__ import annotations
@@ -110,6 +115,52 @@ class StateFeedbackPitch(PitchController):
         return -(k3 * heave + k5 * pitch + k3dot * heave_velocity + k5dot * pitch_velocity)
 
 
+class AntiRollPitchLaw:
+    """The vertical foil's pitch law: thrust from its transverse motion, and an anti-roll moment.
+
+    theta = w atan(dz_n/dt / U) - k_roll roll - k_roll_rate roll_rate  [rad], angle and rate limited.
+
+    Sign: the foil hangs below the rotation centre (z_f - z_r < 0), so a side force F_y to port rolls the
+    ship starboard down (M4 = -(z_f - z_r) F_y > 0), and theta > 0 (leading edge to port) gives F_y > 0:
+    theta = -k_roll_rate roll_rate with k_roll_rate > 0 is a roll damper, -k_roll roll a roll spring.
+    With k_roll = k_roll_rate = 0 it is the paper's law on the foil's transverse motion.
+    """
+
+    def __init__(self, feathering=0.5, k_roll=0.0, k_roll_rate=0.0, arm_x=0.0, arm_z=-5.0,
+                 theta_max=math.radians(20.0), theta_rate_max=math.radians(60.0)):
+        if not (0.0 <= feathering <= 1.0):
+            raise ValueError(f"w = {feathering!r}: expected a feathering parameter in [0, 1]")
+        for name, v in (("k_roll", k_roll), ("k_roll_rate", k_roll_rate), ("arm_x", arm_x), ("arm_z", arm_z)):
+            if not math.isfinite(v):
+                raise ValueError(f"{name} = {v!r}: expected a finite number")
+        self.limits = PitchController(0.0, theta_max, theta_rate_max)
+        self.feathering, self.k_roll, self.k_roll_rate = float(feathering), float(k_roll), float(k_roll_rate)
+        self.arm_x, self.arm_z = float(arm_x), float(arm_z)
+
+    @property
+    def theta(self):
+        return self.limits.theta
+
+    @theta.setter
+    def theta(self, value):
+        self.limits.theta = float(value)
+
+    def normal_velocity(self, sway_velocity, roll_velocity, yaw_velocity):
+        """dz_n/dt of the vertical foil's centre from the hull's rates (oriented_foil's row)."""
+        return sway_velocity - self.arm_z * roll_velocity + self.arm_x * yaw_velocity
+
+    def command(self, roll, sway_velocity, roll_velocity, yaw_velocity, speed):
+        if speed <= 0:
+            raise ValueError(f"speed = {speed!r}: the thrust law needs a forward speed > 0")
+        zdot = self.normal_velocity(sway_velocity, roll_velocity, yaw_velocity)
+        return self.feathering * math.atan(zdot / speed) - self.k_roll * roll - self.k_roll_rate * roll_velocity
+
+    def step(self, roll, sway_velocity, roll_velocity, yaw_velocity, speed, dt):
+        lim = self.limits
+        lim.theta = lim.limited(self.command(roll, sway_velocity, roll_velocity, yaw_velocity, speed), dt)
+        return lim.theta
+
+
 def make_controller(law, **params):
     if law == "paper":
         return PaperPitchLaw(**params)
@@ -139,3 +190,23 @@ def design_lqr_gains(mass, damping, stiffness, wing_gain, wing_arm, speed, motio
     Q = np.diag([qh, qp, qh, qp])
     K, _, _ = control.lqr(A, Bu, Q, np.array([[theta_weight]]))
     return tuple(float(k) for k in np.asarray(K).ravel())
+
+
+def design_anti_roll_lqr(roll_inertia, roll_damping, roll_stiffness, moment_per_theta, roll_weight=1.0,
+                         roll_rate_weight=1.0, theta_weight=1.0):
+    """LQR gains (k_roll, k_roll_rate) of :class:`AntiRollPitchLaw`'s anti-roll term (python-control; offline).
+
+    Plant, roll alone at its natural frequency: I phi'' + B phi' + C phi = m_theta theta, with I the free ship's
+    effective roll inertia, B its roll damping (wave, viscous, and the foil's own under the thrust law), C the roll
+    restoring and m_theta the foil's roll moment per radian of theta, -(z_f - z_r) G.  Cost: integral of
+    q_roll phi^2 + q_rate phi'^2 + r theta^2; theta = -k_roll phi - k_roll_rate phi'.
+    """
+    import control
+
+    i, b, c, m = (float(v) for v in (roll_inertia, roll_damping, roll_stiffness, moment_per_theta))
+    A = np.array([[0.0, 1.0], [-c / i, -b / i]])
+    B = np.array([[0.0], [m / i]])
+    K, _, _ = control.lqr(A, B, np.diag([float(roll_weight), float(roll_rate_weight)]),
+                          np.array([[float(theta_weight)]]))
+    k = np.asarray(K).ravel()
+    return float(k[0]), float(k[1])

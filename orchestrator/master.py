@@ -46,7 +46,7 @@ from flapfoil.models.lift_curves import LIFT_MODELS
 from . import foreign
 from .lifecycle import InterruptGuard, Progress as _ProgressBar, RunInterrupted, UnitWatchdog
 from .scenario import Scenario, ScenarioError
-from .system import (RECORDED, Connection, System, Unit, expand_connections, parse_connection, ship_system,
+from .system import (HULL_LATERAL_MOTIONS, RECORDED, Connection, System, Unit, expand_connections, parse_connection, ship_system,
                      step_order)
 
 SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}
@@ -278,7 +278,8 @@ def sea_parameters(scenario: Scenario, length):
     return {"sea_state_kind": kind, "significant_wave_height": sea.hs, "peak_period": sea.tp, "gamma": sea.gamma,
             "n_components": sea.components, "seed": sea.seed, "ramp_duration": sea.ramp,
             "omega_min_factor": sea.omega_min_factor, "omega_max_factor": sea.omega_max_factor,
-            "regular_wave_height": sea.height, "regular_wave_frequency": omega_regular}
+            "regular_wave_height": sea.height, "regular_wave_frequency": omega_regular,
+            "heading_deg": sea.heading_deg, "spreading_s": sea.spreading_s or 0.0}
 
 
 def sea_components(scenario: Scenario, length):
@@ -289,10 +290,12 @@ def sea_components(scenario: Scenario, length):
     if p["sea_state_kind"] == 0:
         return WaveComponents([1.0], [0.0], [0.0], [0.0], scenario.sea.ramp)
     if p["sea_state_kind"] == 3:
-        return RegularWave(p["regular_wave_height"], p["regular_wave_frequency"], 0.0, p["ramp_duration"]).components()
+        return RegularWave(p["regular_wave_height"], p["regular_wave_frequency"], 0.0, p["ramp_duration"],
+                           p["heading_deg"]).components()
     return SeaState.from_parameters(scenario.sea.spectrum, p["significant_wave_height"], p["peak_period"],
                                     p["gamma"], p["n_components"], p["seed"], p["ramp_duration"],
-                                    p["omega_min_factor"], p["omega_max_factor"]).components()
+                                    p["omega_min_factor"], p["omega_max_factor"], p["heading_deg"],
+                                    scenario.sea.spreading_s).components()
 
 
 @dataclass
@@ -351,7 +354,14 @@ class CoSimulation:
     def hull_parameters(self):
         from flapfoil.models.hydrodynamic_database import database_source
 
-        return {"hull_data_set": database_source(self.scenario.ship.hull)[0], "speed": self.speed,
+        ship = self.scenario.ship
+        lateral = {}
+        if ship.lateral:
+            lateral = {"lateral_modes": 1, "roll_damping_model": {"ikeda": 0, "linear": 1}[ship.roll_damping],
+                       "roll_damping_b44": ship.roll_damping_b44, "sway_restoring_period": ship.sway_restoring_period,
+                       "yaw_restoring_period": ship.yaw_restoring_period,
+                       "restoring_damping_ratio": ship.restoring_damping_ratio}
+        return {"hull_data_set": database_source(ship.hull)[0], "speed": self.speed, **lateral,
                 **sea_parameters(self.scenario, self.length)}
 
     def wing_parameters(self, wing=None):
@@ -367,6 +377,38 @@ class CoSimulation:
                 **option_codes(w, WING_OPTION_CODES),
                 "profile_drag": w.drag_cd0, "span_efficiency": w.span_efficiency or 0.0,
                 **sea_parameters(self.scenario, self.length)}
+
+    def vertical_foil_parameters(self, wing=None):
+        """The VerticalFoil FMU's parameters for a wing section (its centre at x_position, y_position, depth)."""
+        w = wing or self.scenario.wing
+        p = self.wing_parameters(w)
+        p.pop("include_thrust_moment")
+        p.update(dihedral_deg=w.dihedral_deg, y_position=w.y_position)
+        return p
+
+    def foil_controller_parameters(self, controller=None, wing=None):
+        """The FoilController FMU's parameters: the anti-roll law's gains, the foil's arms from its section."""
+        c = controller or self.scenario.controller
+        w = wing or self.scenario.wing
+        k_roll, k_roll_rate = c.k_roll, c.k_roll_rate
+        if c.law == "anti_roll_lqr":
+            from flapfoil.models.lateral_hydrodynamics import default_lateral_database_path, load_lateral_database
+            from flapfoil.models.lateral_seakeeping import anti_roll_lqr_gains
+            from flapfoil.models.oriented_foil import OrientedFoil
+            from flapfoil.models.wing import WingGeometry
+
+            db = load_lateral_database(default_lateral_database_path(self.db.dataset.attrs.get("hull", "paper_ship")))
+            foil = OrientedFoil(WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction),
+                                (w.x_position, w.y_position, -w.depth), w.dihedral_deg, self.speed,
+                                (self.x_r, self.z_r), w.lift_model, w.chi)
+            k_roll, k_roll_rate = anti_roll_lqr_gains(db, foil, c.feathering, self.speed, *c.motion_weight,
+                                                      c.theta_weight)
+        elif c.law not in ("anti_roll", "paper"):
+            raise ScenarioError(f"controller.law = {c.law!r}: a foil_controller takes anti_roll or anti_roll_lqr")
+        return {"feathering": c.feathering, "k_roll": k_roll, "k_roll_rate": k_roll_rate,
+                "foil_arm_x": w.x_position - self.x_r, "foil_arm_z": -w.depth - self.z_r,
+                "theta_max": math.radians(c.theta_max_deg), "theta_rate_max": math.radians(c.theta_rate_max_deg),
+                "speed": self.speed}
 
     def controller_gains(self, controller=None, wing=None):
         c = controller or self.scenario.controller
@@ -420,6 +462,11 @@ class CoSimulation:
             params = self.hull_parameters()
         elif unit.kind == "wing":
             params = self.wing_parameters(unit.wing)
+        elif unit.kind == "vertical_foil":
+            params = self.vertical_foil_parameters(unit.wing)
+        elif unit.kind == "foil_controller":
+            driven = system.wing_of(unit.name, connections)
+            params = self.foil_controller_parameters(unit.controller, system.units[driven].wing if driven else None)
         elif unit.kind == "controller":
             driven = system.wing_of(unit.name, connections)
             wing = system.units[driven].wing if driven and system.units[driven].kind == "wing" else None
@@ -442,7 +489,8 @@ class CoSimulation:
                 "tp": ["peak_period"], "gamma": ["gamma"], "components": ["n_components"], "seed": ["seed"],
                 "ramp": ["ramp_duration"], "omega_min_factor": ["omega_min_factor"],
                 "omega_max_factor": ["omega_max_factor"], "height": ["regular_wave_height"],
-                "wavelength_over_length": ["regular_wave_frequency"]}
+                "wavelength_over_length": ["regular_wave_frequency"], "heading_deg": ["heading_deg"],
+                "spreading_s": ["spreading_s"]}
         return {k: p[k] for field in given for k in keys.get(field, [])}
 
     # --- the system as the master runs it --------------------------------------
@@ -474,6 +522,8 @@ class CoSimulation:
         for name, p in plans.items():
             recorded = RECORDED.get(p.unit.kind) or [n for n, v in p.interface.items()
                                                      if v.causality == "output" and v.type == "Real"]
+            if p.unit.kind == "hull" and self.scenario.ship.lateral:
+                recorded = tuple(recorded) + HULL_LATERAL_MOTIONS
             connected = [c.output for c in connections if c.source == name and c.output not in recorded]
             p.outputs = list(recorded) + list(dict.fromkeys(connected))
         offset, index = 0, {}

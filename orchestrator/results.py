@@ -21,6 +21,10 @@ from flapfoil.models.constants import KILOPOND
 UNITS = {
     "heave": ("m", "heave of the rotation centre, +z up"), "pitch": ("rad", "pitch, bow down +"),
     "heave_velocity": ("m/s", "heave rate"), "pitch_velocity": ("rad/s", "pitch rate"),
+    "roll": ("rad", "roll, starboard down +"), "roll_velocity": ("rad/s", "roll rate"),
+    "sway": ("m", "sway of the rotation centre, +y port"), "yaw": ("rad", "yaw, bow to port +"),
+    "roll_moment": ("N m", "roll moment of the foil about the rotation centre"),
+    "sway_force": ("N", "transverse force of the foil on the hull"),
     "heave_acceleration": ("m/s2", "heave acceleration"), "pitch_acceleration": ("rad/s2", "pitch acceleration"),
     "wave_elevation": ("m", "incident wave elevation at midship"), "theta": ("rad", "wing self-pitch, nose up +"),
     "heave_force": ("N", "vertical force of the wing on the hull"),
@@ -73,7 +77,7 @@ def record_to_dataset(record, scenario, stride=1, bare=None):
         unit, long_name = UNITS.get(var, ("", var))
         data[name] = ("time", values[sl], {"units": unit, "long_name": long_name, "unit": source})
     if bare is not None:
-        for var in ("heave", "pitch", "heave_velocity", "pitch_velocity"):
+        for var in ("heave", "pitch", "heave_velocity", "pitch_velocity", "roll", "roll_velocity"):
             key = "hull." + var
             if key in bare.columns:
                 unit, long_name = UNITS[var]
@@ -107,6 +111,11 @@ def summarise(record, scenario, wing_arm=None, bare=None):
         s["pitch_significant_rad"] = 4 * float(np.std(c["pitch"]))
         s["pitch_significant_deg"] = math.degrees(s["pitch_significant_rad"])
         s["mean_pitch_rad"] = float(np.mean(c["pitch"]))
+        if "roll" in c:  # the lateral modes (ship.lateral)
+            s["roll_significant_rad"] = 4 * float(np.std(c["roll"]))
+            s["roll_significant_deg"] = math.degrees(s["roll_significant_rad"])
+            s["sway_significant_m"] = 4 * float(np.std(c["sway"]))
+            s["yaw_significant_rad"] = 4 * float(np.std(c["yaw"]))
         if len(wings) == 1:
             s.update(_wing_statistics(c, scenario))
             s.update(trust_statistics(c, scenario))
@@ -124,6 +133,8 @@ def summarise(record, scenario, wing_arm=None, bare=None):
             b = {k.split(".", 1)[1]: v[: t.size][keep] for k, v in bare.columns.items()}
             s["heave_significant_without_wing_m"] = 4 * float(np.std(b["heave"]))
             s["pitch_significant_without_wing_rad"] = 4 * float(np.std(b["pitch"]))
+            if "roll" in b:
+                s["roll_significant_without_wing_rad"] = 4 * float(np.std(b["roll"]))
             if wing_arm is not None:
                 s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
         if not record.failed:
@@ -143,7 +154,9 @@ def _wing_statistics(c, scenario):
             "alpha_beyond_naca0012_stall_fraction": float(np.mean(
                 np.abs(c["angle_of_attack"]) > _naca0012_stall_angle(scenario))),
             "mean_actuator_power_W": float(np.mean(c["actuator_power"])),
-            "wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))}
+            **({"wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))}
+               if "wing_vertical_displacement" in c else {}),
+            **({"roll_moment_rms_N_m": float(np.sqrt(np.mean(c["roll_moment"] ** 2)))} if "roll_moment" in c else {})}
 
 
 def batch_means(x, dt, window):

@@ -79,6 +79,17 @@ class Ship(_Section):
     hull: str = "paper_ship"
     speed_kn: Optional[float] = Field(default=None, gt=0, description="forward speed [kn]")
     speed_mps: Optional[float] = Field(default=None, gt=0, description="forward speed [m/s]")
+    lateral: bool = Field(default=False, description="sway, roll and yaw too (the hull's lateral data set)")
+    roll_damping: Literal["ikeda", "linear"] = Field(
+        default="ikeda", description="viscous roll damping: Ikeda's (linear + quadratic) or roll_damping_b44 alone")
+    roll_damping_b44: float = Field(default=0.0, ge=0, description="linear viscous roll damping [N m s/rad] "
+                                    "(added to Ikeda's with roll_damping: ikeda)")
+    sway_restoring_period: float = Field(default=100.0, ge=0, description="course keeping: sway alone held "
+                                         "with this natural period [s] (0: free)")
+    yaw_restoring_period: float = Field(default=20.0, ge=0, description="idealised autopilot: yaw alone held "
+                                        "with this natural period [s] (0: free; the bare hull at speed is "
+                                        "directionally unstable)")
+    restoring_damping_ratio: float = Field(default=0.7, ge=0, description="fraction of critical of both")
 
     @model_validator(mode="after")
     def _one_speed(self):
@@ -107,6 +118,10 @@ class Sea(_Section):
     omega_max_factor: float = Field(default=5.0, gt=1, le=20)
     height: float = Field(default=1.0, gt=0, le=30, description="regular wave height [m]")
     wavelength_over_length: float = Field(default=1.0, gt=0, le=50, description="regular wave lambda / L")
+    heading_deg: float = Field(default=180.0, ge=0, lt=360, description="wave heading [deg]: 180 head seas, 90 "
+                               "beam seas from starboard, 0 following")
+    spreading_s: Optional[float] = Field(default=None, gt=0, description="cos-2s spreading exponent (none: "
+                                         "long-crested)")
 
     @field_validator("seed")
     @classmethod
@@ -156,6 +171,10 @@ class Wing(_Section):
             raise ValueError(f"drag = 'parametric' is the linear model's polar; with lift_model = "
                              f"{self.lift_model!r} the section data give the drag: expected drag = 'none'")
         return self
+    dihedral_deg: float = Field(default=90.0, ge=-90, le=90, description="kind vertical_foil: 0 span horizontal, "
+                                "90 span vertical (the bow wing, kind wing, is horizontal)")
+    y_position: float = Field(default=0.0, description="kind vertical_foil: centre y, port + [m] (depth is "
+                              "the centre's depth)")
 
 
 class ControllerFMU(_Section):
@@ -166,8 +185,13 @@ class ControllerFMU(_Section):
 
 
 class Controller(_Section):
-    law: Literal["paper", "state_feedback"] = "paper"
+    law: Literal["paper", "state_feedback", "anti_roll", "anti_roll_lqr"] = Field(
+        default="paper", description="kind controller: paper, state_feedback; kind foil_controller: anti_roll "
+                                     "(k_roll, k_roll_rate given), anti_roll_lqr (both by LQR with motion_weight "
+                                     "on roll and roll rate, theta_weight)")
     feathering: float = Field(default=0.5, ge=0, le=1, description="w of the paper's law")
+    k_roll: float = Field(default=0.0, description="kind foil_controller: theta per rad of roll [-]")
+    k_roll_rate: float = Field(default=0.0, description="kind foil_controller: theta per rad/s of roll rate [s]")
     gains: Optional[list[float]] = Field(default=None, description="state feedback K on heave, pitch, rates")
     motion_weight: list[float] = Field(default=[1.0, 100.0], description="LQR weights on heave, pitch")
     theta_weight: float = Field(default=1.0, gt=0, description="LQR weight on theta")
@@ -230,10 +254,15 @@ class Simulation(_Section):
         return self
 
 
+#: the vertical foil's controller laws (kind foil_controller)
+ANTI_ROLL_LAWS = ("anti_roll", "anti_roll_lqr")
+
+
 class SystemUnit(_Section):
     """One unit of a ``system:``: a built-in ``kind`` or an ``fmu`` file, with parameter values."""
 
-    kind: Optional[Literal["hull", "wing", "controller", "prescribed_motion"]] = Field(
+    kind: Optional[Literal["hull", "wing", "controller", "prescribed_motion", "vertical_foil",
+                           "foil_controller"]] = Field(
         default=None, description="built-in unit (its parameters come from the scenario's sections)")
     fmu: Optional[str] = Field(default=None, description="an FMI 2.0 co-simulation FMU file instead of a kind")
     role: Optional[Literal["hull", "wing", "controller"]] = Field(
@@ -254,14 +283,21 @@ class SystemUnit(_Section):
         if (self.kind is None) == (self.fmu is None):
             raise ValueError("give a built-in kind (hull, wing, controller, prescribed_motion) or an fmu file, "
                              "not both and not neither")
-        if self.wing is not None and self.kind != "wing":
-            raise ValueError("a 'wing' section belongs to a unit of kind wing")
-        if self.controller is not None and self.kind != "controller":
-            raise ValueError("a 'controller' section belongs to a unit of kind controller")
+        if self.wing is not None and self.kind not in ("wing", "vertical_foil"):
+            raise ValueError("a 'wing' section belongs to a unit of kind wing or vertical_foil")
+        if self.controller is not None and self.kind not in ("controller", "foil_controller"):
+            raise ValueError("a 'controller' section belongs to a unit of kind controller or foil_controller")
         if self.kind is not None and (self.variables or self.role):
             raise ValueError("'variables' and 'role' belong to an fmu unit")
         if self.controller is not None and self.controller.fmu is not None:
             raise ValueError("a built-in controller unit has no 'controller.fmu': give the unit an fmu instead")
+        law = self.controller.law if self.controller is not None else None
+        if self.kind == "controller" and law in ANTI_ROLL_LAWS:
+            raise ValueError(f"controller.law = {law!r} is the vertical foil's: it belongs to a unit of kind "
+                             "foil_controller; a controller takes paper or state_feedback")
+        if self.kind == "foil_controller" and law == "state_feedback":
+            raise ValueError("controller.law = 'state_feedback' is the bow wing's; a foil_controller takes anti_roll "
+                             "or anti_roll_lqr")
         return self
 
 
@@ -325,6 +361,16 @@ class Scenario(_Section):
                         base = {k: v for k, v in base.items() if k != "fmu"}
                         unit[key] = _deep_merge(base, unit[key])
         return data
+
+    @model_validator(mode="after")
+    def _bow_wing_controller_law(self):
+        """The scenario's own controller section drives the bow wing wherever no unit gives its own: not with
+        the vertical foil's laws."""
+        if self.controller.law in ANTI_ROLL_LAWS and (self.system is None or any(
+                u.kind == "controller" and u.controller is None for u in self.system.units.values())):
+            raise ValueError(f"controller.law = {self.controller.law!r} is the vertical foil's (a system unit of kind "
+                             "foil_controller); the bow wing's controller takes paper or state_feedback")
+        return self
 
     def digest(self) -> str:
         """Hash of what determines the numbers (not the name, description or output folder)."""
