@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -569,7 +570,8 @@ def cmd_compare(args):
             summaries.append(json.loads((p / "summary.json").read_text()))
         else:
             scenario = load_scenario(p, args.set or ())
-            summaries.append(run_scenario(scenario, progress=not args.quiet, source=item)[0])
+            # run for the comparison only: nothing written (another run's folder is never touched)
+            summaries.append(run_scenario(scenario, progress=not args.quiet, source=item, write=False)[0])
     width = max(14, *(len(s["scenario"]) for s in summaries))
     print(f"{'':<36}" + "".join(f"{s['scenario']:>{width + 2}}" for s in summaries))
     # a partial (failed, interrupted) run beside a whole one: its status and how far it got, first
@@ -828,6 +830,9 @@ def main(argv=None):
     except KeyboardInterrupt:  # outside a run's own handling (a build, a plot): no traceback
         print("flapfoil: interrupted by the user", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # `flapfoil compare ... | head`: the reader has gone, as for any Unix tool
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit's flush
+        return 141
 
 
 if __name__ == "__main__":

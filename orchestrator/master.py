@@ -61,6 +61,11 @@ CONTROLLER_OPTION_CODES = {"angle_reference": ("angle_reference", {"hull": 0, "a
                            "measures": ("measures", {"hull_motion": 0, "inflow": 1})}
 
 
+#: wing-section keys the VerticalFoil FMU does not take: only their defaults are allowed on a vertical foil
+VERTICAL_FOIL_FIXED = {"inflow": "relative", "lift_normal_to": "inflow", "dynamic_pressure": "inflow", "drag": "none",
+                       "reynolds": None}
+
+
 def option_codes(section, table):
     """The FMU parameters of a scenario section's options: {FMU parameter: integer code}."""
     return {name: codes[getattr(section, key)] for key, (name, codes) in table.items()}
@@ -382,7 +387,15 @@ class CoSimulation:
         """The VerticalFoil FMU's parameters for a wing section (its centre at x_position, y_position, depth)."""
         w = wing or self.scenario.wing
         p = self.wing_parameters(w)
-        p.pop("include_thrust_moment")
+        # the bow wing's own choices: the paper's assumptions (issue 12) and the section data's Reynolds
+        # number (issue 13) are the Wing FMU's; the vertical foil runs the physical defaults
+        for key, default in VERTICAL_FOIL_FIXED.items():
+            if getattr(w, key) != default:
+                raise ScenarioError(f"{self.source}: a vertical foil's wing section: key '{key}' = {getattr(w, key)!r}: "
+                                    f"the VerticalFoil FMU has the default only; expected {default!r}")
+        for name in ("include_thrust_moment", "reynolds", "profile_drag", "span_efficiency",
+                     *(fmu_name for fmu_name, _ in WING_OPTION_CODES.values())):
+            p.pop(name)
         p.update(dihedral_deg=w.dihedral_deg, y_position=w.y_position)
         return p
 

@@ -379,3 +379,14 @@ def test_the_documented_pythonfmu_controller_builds_and_runs(tmp_path):
     # the example is the built-in paper law with its limits: the same commands, the same run
     assert np.ptp(built_in.theta.values) > 0.05
     np.testing.assert_allclose(mine.theta.values, built_in.theta.values, rtol=0, atol=1e-12)
+
+
+def test_compare_of_scenario_files_writes_nothing_and_runs_again_with_other_values(tmp_path, monkeypatch, capsys):
+    """compare runs scenario files for the comparison only: twice with other --set values it compares again
+    (it used to write results/NAME and, with issue 17's folder rules, refuse the second run)."""
+    monkeypatch.chdir(tmp_path)
+    for duration in ("30", "31"):
+        assert main(["compare", str(PAPER), "--set", f"simulation.duration={duration}", "--set",
+                     "simulation.compare_without_wing=false", "--quiet"]) == 0
+        assert f"{float(duration):g}" in capsys.readouterr().out
+    assert not any(tmp_path.iterdir())
