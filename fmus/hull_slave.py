@@ -73,7 +73,7 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         d("wave_elevation", "output", "incident wave elevation at the origin (midship, calm waterline)", "m", 0.0)
         d("rotation_centre_x", "output", "longitudinal position of the rotation centre from midship", "m", 0.0)
         self._hull = None
-        self._lateral = None
+        self._lateral = False
 
     def _data_sets(self):
         folder = os.path.join(self.resources or "", "hulls")
@@ -105,9 +105,12 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
             if not head_seas:  # the head-sea fit's table is for head seas only: the lateral data's heave and pitch
                 excitation = hull_time_domain.excitation_at_headings(fit5["excitation_table"], sea.omega,
                                                                      sea.heading_deg, ("Heave", "Pitch"))
-            self._hull = hull_time_domain.TimeDomainHull(model, sea, excitation)
-            self._hull.set_initial(float(self.initial_heave), float(self.initial_pitch))
-            self._lateral = self._lateral_block(fit5, sea) if lateral else None
+            vertical = hull_time_domain.TimeDomainHull(model, sea, excitation)
+            vertical.set_initial(float(self.initial_heave), float(self.initial_pitch))
+            # five modes: the two planes stepped as one (one wave-grid lookup and state vector per step)
+            self._hull = (hull_time_domain.TwoPlaneHull(vertical, self._lateral_block(fit5, sea)) if lateral
+                          else vertical)
+            self._lateral = bool(lateral)
             self.rotation_centre_x = float(model.rotation_centre[0])
             self._publish()
         except Exception as err:
@@ -150,35 +153,32 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         return block
 
     def _publish(self):
-        if self._lateral is not None:
-            (self.sway, self.roll, self.yaw, self.sway_velocity, self.roll_velocity, self.yaw_velocity,
-             self.sway_acceleration, self.roll_acceleration, self.yaw_acceleration) = self._lateral.motions()
         h = self._hull
-        (self.heave, self.pitch, self.heave_velocity, self.pitch_velocity, self.heave_acceleration,
-         self.pitch_acceleration) = h.motions()
+        if self._lateral:
+            (self.heave, self.pitch, self.heave_velocity, self.pitch_velocity, self.heave_acceleration,
+             self.pitch_acceleration, self.sway, self.roll, self.yaw, self.sway_velocity, self.roll_velocity,
+             self.yaw_velocity, self.sway_acceleration, self.roll_acceleration, self.yaw_acceleration) = h.motions()
+        else:
+            (self.heave, self.pitch, self.heave_velocity, self.pitch_velocity, self.heave_acceleration,
+             self.pitch_acceleration) = h.motions()
         self.wave_elevation = h.wave_elevation_now
 
     def do_step(self, current_time, step_size):
         try:
-            self._hull.step(current_time, step_size, (self.external_heave_force, self.external_pitch_moment))
-            if self._lateral is not None:
-                self._lateral.step(current_time, step_size, (self.external_sway_force, self.external_roll_moment,
-                                                             self.external_yaw_moment))
+            if self._lateral:
+                self._hull.step(current_time, step_size, (self.external_heave_force, self.external_pitch_moment,
+                                                          self.external_sway_force, self.external_roll_moment,
+                                                          self.external_yaw_moment))
+            else:
+                self._hull.step(current_time, step_size, (self.external_heave_force, self.external_pitch_moment))
             self._publish()
         except Exception as err:
             self.fail("do_step", current_time, err)
         return True
 
     def internal_state(self):
-        if self._hull is None:
-            return {}
-        snap = self._hull.snapshot()
-        if self._lateral is not None:
-            snap["lateral"] = self._lateral.snapshot()
-        return snap
+        return {} if self._hull is None else self._hull.snapshot()
 
     def restore_internal_state(self, internal):
         if internal and self._hull is not None:
             self._hull.restore(internal)
-            if self._lateral is not None and "lateral" in internal:
-                self._lateral.restore(internal["lateral"])

@@ -42,6 +42,7 @@ OUTPUTS = (("sway_force", "transverse force of the foil on the hull, +y port", "
 
 #: the outputs the model's dict gives (the others are set here)
 _FROM_MODEL = tuple(name for name, _, _ in OUTPUTS if name != "incident_normal_velocity")
+_PICK_FROM_MODEL = operator.itemgetter(*_FROM_MODEL)
 
 
 class VerticalFoil(fmu_support.SlaveSupport, Fmi2Slave):
@@ -107,7 +108,7 @@ class VerticalFoil(fmu_support.SlaveSupport, Fmi2Slave):
         if dt > 0 and f.wing.unsteady:
             f.wing.advance_unsteady(f.kinematics(motion, self.theta, theta_rate, theta_acc, (v_y, v_z)), dt)
         out = f.forces(motion, self.theta, theta_rate, theta_acc, (v_y, v_z))
-        get.update({name: out[name] for name in _FROM_MODEL})
+        get.update(zip(_FROM_MODEL, _PICK_FROM_MODEL(out)))
         self.incident_normal_velocity = f.sin_g * v_y + f.cos_g * v_z
         self.theta_rate = theta_rate
         self._theta_prev = float(self.theta)

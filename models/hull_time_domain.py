@@ -349,6 +349,106 @@ class TimeDomainHull:
         self._block = None
 
 
+class TwoPlaneHull:
+    """The heave-pitch and the sway-roll-yaw :class:`TimeDomainHull` of one ship stepped as one unit.
+
+    The hull's port-starboard symmetry uncouples the planes, so each keeps its own step matrix; what they
+    share is per step, not physics: one lookup on the wave grid (one :class:`~.waves.WaveSumsOnSteps`
+    holding both planes' sums as groups), one wave-part row, one state vector v = [v_vertical, v_lateral]
+    and one add.  Each plane's product is the same BLAS call on the same numbers as when it steps alone,
+    so heave and pitch are bit for bit those of the heave-pitch hull alone (head seas, tested).
+
+    Built from the two planes after their initial states are set; they are not stepped on their own after.
+    """
+
+    def __init__(self, vertical: TimeDomainHull, lateral: TimeDomainHull):
+        if vertical.speed != lateral.speed or vertical.waves is not lateral.waves:
+            raise ValueError("the two planes of a hull must have the same speed and the same sea")
+        self.vertical, self.lateral = vertical, lateral
+        self.speed = vertical.speed
+        self._nv = vertical._v.size
+        self._dv, self._dl = vertical._d, lateral._d
+        # groups: each plane's (forces, elevation at the origin), as each computes them alone (the lateral
+        # elevation column repeats the vertical's; dropping it would change the lateral sums' rounding)
+        s_v, s_l = vertical._sums, lateral._sums
+        self._sums = WaveSumsOnSteps(s_v.omega_e, [s_v.coefficients, s_l.coefficients], s_v.ramp,
+                                     s_v.block_length)
+        self._v = np.concatenate([vertical._v, lateral._v])
+        self._v_next = np.zeros_like(self._v)
+        self._out_idx = np.r_[0:3 * self._dv, self._nv:self._nv + 3 * self._dl]
+        self._quadratic_terms = [(self._nv + self._dl + i, self._nv + 2 * self._dl + i, b)
+                                 for i, b in (lateral._quadratic_terms if lateral._quadratic is not None else ())]
+        self.time = vertical.time
+        self.wave_elevation_now = vertical.wave_elevation_now
+        self._dt = None
+        self._block = None
+
+    def _discretise(self, dt):
+        for plane in (self.vertical, self.lateral):
+            plane._discretise(dt)
+        self._s_v, self._s_l = self.vertical._step_matrix, self.lateral._step_matrix
+        self._dt = dt
+        self._block = None
+
+    def _wave_parts(self, sums):
+        dv, nv = self._dv, self._nv
+        w_v, eta = self.vertical._wave_parts(sums[:, :dv + 1])
+        w_l, _ = self.lateral._wave_parts(sums[:, dv + 1:])
+        w = np.empty((w_v.shape[0], self._v.size))
+        w[:, :nv], w[:, nv:] = w_v, w_l
+        return w, eta
+
+    def step(self, t, dt, external_force):
+        """Advance from t to t + dt with the external forces held: (heave, pitch, sway, roll, yaw) [N, N m]."""
+        sums = self._sums
+        h = sums.grid_step(dt)
+        if h != self._dt:
+            self._discretise(h)
+        found = sums.on_grid(t, dt)
+        if found is None:
+            w, eta = self._wave_parts(np.vstack([sums.at(t), sums.at(t + dt)]))
+            w, eta = w[0], eta[0]
+        else:
+            block, m = found
+            if block is not self._block:
+                self._block_w, self._block_eta = self._wave_parts(block)
+                self._block = block
+            w, eta = self._block_w[m], self._block_eta[m]
+        v, out, nv = self._v, self._v_next, self._nv
+        dv, dl = self._dv, self._dl
+        for i in range(dv):
+            v[2 * dv + i] = external_force[i]
+        for i in range(dl):
+            v[nv + 2 * dl + i] = external_force[dv + i]
+        for rate, force, b in self._quadratic_terms:  # -B2 q'|q'| from the rates at the start of the step
+            r = v[rate]
+            v[force] -= b * r * abs(r)
+        np.dot(self._s_v, v[:nv], out=out[:nv])
+        np.dot(self._s_l, v[nv:], out=out[nv:])
+        out += w
+        self._v, self._v_next = out, v
+        self.time = t + dt
+        self.wave_elevation_now = eta
+
+    def motions(self):
+        """[heave, pitch, their rates, their accelerations, sway, roll, yaw, their rates, their accelerations]
+        at ``time`` (floats)."""
+        return self._v.take(self._out_idx).tolist()
+
+    def snapshot(self):
+        nv = self._nv
+        return {"v": self._v[:nv].tolist(), "t": self.time, "eta": self.wave_elevation_now,
+                "waves": self._sums.snapshot(), "lateral": {"v": self._v[nv:].tolist()}}
+
+    def restore(self, snap):
+        self._v = np.array(snap["v"] + snap["lateral"]["v"], dtype=float)
+        self._v_next = np.zeros_like(self._v)
+        self.time = float(snap["t"])
+        self.wave_elevation_now = float(snap["eta"])
+        self._sums.restore(snap.get("waves"))
+        self._block = None
+
+
 #: lateral modes that change sign under the port-starboard mirror (heading beta -> 360 - beta)
 _ODD_UNDER_MIRROR = ("Sway", "Roll", "Yaw")
 

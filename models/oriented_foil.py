@@ -55,6 +55,15 @@ class HullMotion:
     acceleration: tuple = (0.0, 0.0, 0.0, 0.0, 0.0)
 
 
+def _linear_form(terms):
+    """q -> 0.0 + r_0 q[i_0] + r_1 q[i_1] + ... for the (i, r) terms, as one compiled expression: the foil's
+    rows are fixed at construction and summed six times a step, where a loop over the terms cost more than
+    the arithmetic.  The coefficients' repr round-trips exactly; the leading 0.0 keeps a loop's result
+    (a -0.0 sum becomes +0.0, as it did when the sum started from 0.0)."""
+    body = "".join(f" + {r!r} * q[{i}]" for i, r in terms)
+    return eval(f"lambda q: 0.0{body}")  # noqa: S307 - built from floats and ints only
+
+
 class OrientedFoil:
     """A flapping foil of :class:`~.wing.WingGeometry` at centre (x, y, z) [m] (z < 0) and dihedral [deg].
 
@@ -85,9 +94,11 @@ class OrientedFoil:
         #: d z_n / d q and d p / d q over (sway, heave, roll, pitch, yaw)
         self.normal_row = np.array([s, c, -dz * s + y * c, -dx * c, dx * s])
         self.pitch_row = np.array([0.0, 0.0, 0.0, c, -s])
-        # the per-step path in floats, non-zero terms only
+        # the per-step path: the two rows as compiled sums of their non-zero terms
         self._normal_terms = tuple((i, float(r)) for i, r in enumerate(self.normal_row) if r != 0.0)
         self._pitch_terms = tuple((i, float(r)) for i, r in enumerate(self.pitch_row) if r != 0.0)
+        self._normal_form = _linear_form(self._normal_terms)
+        self._pitch_form = _linear_form(self._pitch_terms)
 
     @property
     def speed(self):
@@ -96,26 +107,17 @@ class OrientedFoil:
     def linear_gain(self):
         return self.wing.linear_gain()
 
-    @staticmethod
-    def _along(terms, q):
-        total = 0.0
-        for i, r in terms:
-            total += r * q[i]
-        return total
-
     def kinematics(self, motion: HullMotion, theta, theta_rate=0.0, theta_acceleration=0.0,
                    incident_velocity=(0.0, 0.0)):
         """The :class:`~.wing.WingKinematics` of the section: motion along n, "pitch", inflow along n.
 
         incident_velocity: (v_y, v_z) orbital velocity at the foil's centre [m/s]."""
-        J, P, along = self._normal_terms, self._pitch_terms, self._along
+        J, P = self._normal_form, self._pitch_form
+        d, v, a = motion.displacement, motion.velocity, motion.acceleration
         return WingKinematics(
-            heave=along(J, motion.displacement), pitch=along(P, motion.displacement),
-            heave_velocity=along(J, motion.velocity), pitch_velocity=along(P, motion.velocity),
-            theta=theta, theta_rate=theta_rate,
+            heave=J(d), pitch=P(d), heave_velocity=J(v), pitch_velocity=P(v), theta=theta, theta_rate=theta_rate,
             incident_vertical_velocity=self.sin_g * incident_velocity[0] + self.cos_g * incident_velocity[1],
-            heave_acceleration=along(J, motion.acceleration), pitch_acceleration=along(P, motion.acceleration),
-            theta_acceleration=theta_acceleration)
+            heave_acceleration=J(a), pitch_acceleration=P(a), theta_acceleration=theta_acceleration)
 
     def forces(self, motion: HullMotion, theta, theta_rate=0.0, theta_acceleration=0.0, incident_velocity=(0.0, 0.0)):
         """Forces and moments on the hull and the foil's own quantities (dict of floats, SI).

@@ -307,12 +307,17 @@ class WaveSumsOnSteps:
     state repeats the same numbers bit for bit once h is restored (:meth:`snapshot`).  A time off
     the grid is evaluated directly.
 
-    coefficients: complex (n_components, m); ramp: the realisation's ramp factor r(t).
+    coefficients: complex (n_components, m); ramp: the realisation's ramp factor r(t).  A list of such
+    arrays is a set of groups whose sums sit side by side, each group's computed by its own product: one
+    grid lookup per step for several users (the hull's two planes), and each group's values the same
+    floating-point operations as a :class:`WaveSumsOnSteps` of that group alone.
     """
 
     def __init__(self, omega_e, coefficients, ramp, block=256):
         self.omega_e = np.asarray(omega_e, dtype=float)
-        self.coefficients = np.asarray(coefficients, dtype=complex).reshape(self.omega_e.size, -1)
+        groups = coefficients if isinstance(coefficients, (list, tuple)) else [coefficients]
+        self._groups = [np.asarray(c, dtype=complex).reshape(self.omega_e.size, -1) for c in groups]
+        self.coefficients = self._groups[0] if len(self._groups) == 1 else np.hstack(self._groups)
         self.ramp = ramp
         self.block_length = int(block)
         self._step = None  # the grid's step h [s]
@@ -323,7 +328,10 @@ class WaveSumsOnSteps:
     def at(self, t):
         """The m sums at time t [s] (direct evaluation)."""
         t = float(t)
-        return np.real(np.exp(1j * self.omega_e * t) @ self.coefficients) * self.ramp(t)
+        e = np.exp(1j * self.omega_e * t)
+        if len(self._groups) == 1:
+            return np.real(e @ self.coefficients) * self.ramp(t)
+        return np.concatenate([np.real(e @ c) for c in self._groups]) * self.ramp(t)
 
     def grid_step(self, step):
         """The grid's step h for a step the master passes: the first one seen, for as long as later ones
@@ -358,9 +366,12 @@ class WaveSumsOnSteps:
     def _sums_of_block(self, b):
         """The sums at (b block + m) h, m = 0..block: array (block + 1, m) (the last row starts block b + 1)."""
         t_b = b * self.block_length * self._step
-        start = np.exp(1j * self.omega_e * t_b)[:, None] * self.coefficients
         times = t_b + np.arange(self.block_length + 1) * self._step
-        return np.real(self._phasor_steps @ start) * np.asarray(self.ramp(times))[:, None]
+        ramp = np.asarray(self.ramp(times))[:, None]
+        phasors = np.exp(1j * self.omega_e * t_b)[:, None]
+        if len(self._groups) == 1:
+            return np.real(self._phasor_steps @ (phasors * self.coefficients)) * ramp
+        return np.hstack([np.real(self._phasor_steps @ (phasors * c)) * ramp for c in self._groups])
 
     def snapshot(self):
         return {"step": self._step}

@@ -639,17 +639,24 @@ def cmd_fmu_docs(args):
 
 
 def cmd_export(args):
-    from .export import export_osp, export_ssp
+    from .export import export_osp, export_ssp, fmpy_prefix_clashes, read_ssp
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.set or ())
     if args.format == "osp":
         out = export_osp(scenario, args.target, source=args.scenario)
-        print(f"wrote {out}/: OspSystemStructure.xml, Hull/PitchController/Wing .fmu and _OspModelDescription.xml; "
+        models = "/".join(sorted(p.stem for p in out.glob("*.fmu")))
+        print(f"wrote {out}/: OspSystemStructure.xml, {models} .fmu and their _OspModelDescription.xml; "
               "open it in OSP's tools or run it with libcosim (cosim run / libcosimpy)")
     else:
         out = export_ssp(scenario, args.target, source=args.scenario)
         print(f"wrote {out} (SSP 1.0: SystemStructure.ssd with parameter values, FMUs in resources/)")
+        clashes = fmpy_prefix_clashes(read_ssp(out)[0])
+        if clashes:
+            pairs = ", ".join(f"{a!r} of {b!r}" for a, b in clashes)
+            print(f"warning: unit name {pairs} is a prefix: fmpy's simulate_ssp matches the parameter set's "
+                  "names to units by prefix and will fail on it (libcosim and flapfoil run it); rename the units "
+                  "in the scenario's system.units for fmpy", file=sys.stderr)
     return 0
 
 

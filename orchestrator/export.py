@@ -30,15 +30,28 @@ PARAMETERS_SSV = "resources/parameters.ssv"
 OSP_UNITS = {"N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "m": {"m": 1},
              "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1}, "rad/s": {"rad": 1, "s": -1}}
 
+#: the hull's modes: (name, linear?) -- a force/velocity port each (surge held, so none for it)
+_MODES = (("sway", True), ("heave", True), ("roll", False), ("pitch", False), ("yaw", False))
+
+
+def _port(mode, linear, force, velocity, force_dir, velocity_dir):
+    kinds = ("LinearMechanicalPort", "Force", "LinearVelocity") if linear else \
+        ("AngularMechanicalPort", "Torque", "AngularVelocity")
+    load = "force" if linear else "moment"
+    return (kinds[0], f"{mode}_port", [(kinds[1], f"{mode}_{load}_{force_dir}", [force]),
+                                       (kinds[2], f"{mode}_velocity_{velocity_dir}", [velocity])])
+
+
+def _displacement(mode, linear):
+    return ("LinearDisplacement" if linear else "AngularDisplacement", f"{mode}_displacement", [mode])
+
+
 #: the OSP interface of each unit: group type, group name, variables (and, for ports, the nested groups)
 OSP_GROUPS = {
-    "Hull": [
-        ("LinearMechanicalPort", "heave_port", [("Force", "heave_force_in", ["external_heave_force"]),
-                                                ("LinearVelocity", "heave_velocity_out", ["heave_velocity"])]),
-        ("AngularMechanicalPort", "pitch_port", [("Torque", "pitch_moment_in", ["external_pitch_moment"]),
-                                                 ("AngularVelocity", "pitch_velocity_out", ["pitch_velocity"])]),
-        ("LinearDisplacement", "heave_displacement", ["heave"]),
-        ("AngularDisplacement", "pitch_displacement", ["pitch"]),
+    "Hull": [  # the lateral modes' variables are in every Hull FMU (used when lateral_modes = 1)
+        *(_port(m, lin, f"external_{m}_{'force' if lin else 'moment'}", f"{m}_velocity", "in", "out")
+          for m, lin in _MODES),
+        *(_displacement(m, lin) for m, lin in _MODES),
         ("LinearDisplacement", "wave_elevation", ["wave_elevation"]),
     ],
     "Wing": [
@@ -49,6 +62,19 @@ OSP_GROUPS = {
         ("Force", "thrust", ["thrust"]),
         ("AngularDisplacement", "self_pitch", ["theta"]),
         ("AngularDisplacement", "angle_of_attack", ["angle_of_attack"]),
+    ],
+    "VerticalFoil": [  # the foil at any dihedral: a port for each of the hull's five modes
+        *(_port(m, lin, f"{m}_{'force' if lin else 'moment'}", f"{m}_velocity", "out", "in") for m, lin in _MODES),
+        ("Force", "thrust", ["thrust"]),
+        ("AngularDisplacement", "self_pitch", ["theta"]),
+        ("AngularDisplacement", "angle_of_attack", ["angle_of_attack"]),
+    ],
+    "FoilController": [
+        ("AngularDisplacement", "self_pitch_command", ["theta"]),
+        ("AngularDisplacement", "roll_in", ["roll"]),
+        ("LinearVelocity", "sway_velocity_in", ["sway_velocity"]),
+        ("AngularVelocity", "roll_velocity_in", ["roll_velocity"]),
+        ("AngularVelocity", "yaw_velocity_in", ["yaw_velocity"]),
     ],
     "PitchController": [
         ("AngularDisplacement", "self_pitch_command", ["theta"]),
@@ -86,6 +112,15 @@ def system_of(scenario: Scenario, source="scenario"):
     return units, conns, scenario.simulation.step
 
 
+def fmpy_prefix_clashes(names):
+    """(a, b) pairs of unit names where a is a prefix of b.  fmpy's ``simulate_ssp`` gives unit a every
+    parameter whose name starts with a (without the dot), so 'foil' takes 'foil_controller.feathering' as
+    its own 'controller.feathering' and stops with a KeyError: such an archive is valid SSP that fmpy's
+    runner cannot apply its parameter set to (fmpy 0.3.x, fmpy/ssp/simulation.py set_parameters)."""
+    names = sorted(names)
+    return [(a, b) for a in names for b in names if a != b and b.startswith(a)]
+
+
 def _typed_value(md_vars, name, value):
     var = md_vars[name]
     if var.type == "Real":
@@ -98,7 +133,8 @@ def _typed_value(md_vars, name, value):
 
 
 def export_osp(scenario: Scenario, out_dir, source="scenario"):
-    """Write the FMUs, OspSystemStructure.xml and one <Model>_OspModelDescription.xml per FMU."""
+    """Write the FMUs, OspSystemStructure.xml and one <Model>_OspModelDescription.xml per FMU of
+    flapfoil's (a foreign FMU gets none: its interface is its author's to describe)."""
     units, connections, step = system_of(scenario, source)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -16,13 +16,15 @@ system:
   units:
     hull: {kind: hull}
     foil_controller: {kind: foil_controller, controller: {law: anti_roll, feathering: 0.5, k_roll_rate: 0.5}}
-    foil: {kind: vertical_foil, wing: {dihedral_deg: 90.0, x_position: 0.0, y_position: 0.0, depth: 6.0}}
+    # unit names that are not prefixes of one another: fmpy's SSP runner matches a parameter set's
+    # names 'unit.variable' to a unit by prefix, without the dot ('foil' would take 'foil_controller.*')
+    vertical_foil: {kind: vertical_foil, wing: {dihedral_deg: 90.0, x_position: 0.0, y_position: 0.0, depth: 6.0}}
   connections:
     - hull -> foil_controller         # roll, sway, roll and yaw rates (every hull output named like an input)
-    - hull -> foil                    # the five modes, their rates and accelerations
-    - foil_controller -> foil         # theta
-    - foil.sway_force -> hull.external_sway_force
-    - foil.heave_force -> hull.external_heave_force
-    - foil.roll_moment -> hull.external_roll_moment
-    - foil.pitch_moment -> hull.external_pitch_moment
-    - foil.yaw_moment -> hull.external_yaw_moment
+    - hull -> vertical_foil           # the five modes, their rates and accelerations
+    - foil_controller -> vertical_foil  # theta
+    - vertical_foil.sway_force -> hull.external_sway_force
+    - vertical_foil.heave_force -> hull.external_heave_force
+    - vertical_foil.roll_moment -> hull.external_roll_moment
+    - vertical_foil.pitch_moment -> hull.external_pitch_moment
+    - vertical_foil.yaw_moment -> hull.external_yaw_moment

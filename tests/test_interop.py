@@ -82,14 +82,65 @@ def test_osp_export_runs_in_libcosim_like_the_jacobi_master(tmp_path):
     assert_same_series(lib, jacobi_reference(scenario))
 
 
-def test_osp_model_descriptions_declare_typed_groups_with_matching_units(tmp_path):
-    folder = export_osp(load_scenario(PAPER, SETS), tmp_path / "osp")
+VERTICAL_FOIL = ROOT / "scenarios" / "vertical_foil_bow_quartering.yaml"
+VERTICAL_SIGNALS = [("hull", "Hull", "roll"), ("hull", "Hull", "sway"), ("hull", "Hull", "yaw"),
+                    ("hull", "Hull", "heave"), ("vertical_foil", "VerticalFoil", "thrust"),
+                    ("vertical_foil", "VerticalFoil", "roll_moment"), ("foil_controller", "FoilController", "theta")]
+
+
+def test_the_vertical_foils_osp_and_ssp_exports_run_in_libcosim_like_the_jacobi_master(tmp_path):
+    """The five-mode hull, the vertical foil and its controller (issue 16's units) in libcosim, from the OSP
+    folder and from the SSP archive: the roll, sway, yaw, the foil's thrust and roll moment and theta over 60 s
+    are the master's in Jacobi mode."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    log_output_level(CosimLogLevel.ERROR)
+    scenario = load_scenario(VERTICAL_FOIL, SETS[:3] + SETS[4:])
+    reference = jacobi_reference(scenario)
+    assert np.std(reference["roll"].values) > 0.01  # a sea that rolls the ship (3 m from 150 deg)
+    folder = export_osp(scenario, tmp_path / "osp")
+    models = ("Hull", "VerticalFoil", "FoilController")
+    assert {p.stem for p in folder.glob("*.fmu")} == set(models)
+    assert {p.name for p in folder.glob("*_OspModelDescription.xml")} == {f"{m}_OspModelDescription.xml"
+                                                                       for m in models}
+    execution = CosimExecution.from_osp_config_file(str(folder))
+    assert execution.num_slaves() == 3
+    fmus = {m: folder / f"{m}.fmu" for m in models}
+    assert_same_series(run_in_libcosim(execution, fmus, VERTICAL_SIGNALS, 60.0), reference)
+
+    path = export_ssp(scenario, tmp_path / "vertical.ssp")
+    components, connections, stop = read_ssp(path)
+    assert components["hull"][1]["lateral_modes"] == 1 and components["hull"][1]["heading_deg"] == 150.0
+    assert components["vertical_foil"][1]["dihedral_deg"] == 90.0
+    execution = CosimExecution.from_ssp_file(str(path), step_size=int(round(scenario.simulation.step * 1e9)))
+    with zipfile.ZipFile(path) as z:
+        z.extractall(tmp_path / "unzipped")
+    fmus = {m: tmp_path / "unzipped" / "resources" / f"{m}.fmu" for m in models}
+    assert_same_series(run_in_libcosim(execution, fmus, VERTICAL_SIGNALS, 60.0), reference)
+
+    # and fmpy's SSP runner with the archive's parameter set (its row k: the outputs after step k); the
+    # units' initial outputs are 0 here, where fmpy starts its connectors, so it is the Jacobi master's run
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+
+    parameters = read_ssd(str(path)).system.parameterBindings[0].parameterValues[0]
+    result = simulate_ssp(str(path), stop_time=60.0, step_size=0.05, parameter_set=parameters)
+    for unit, _, name in VERTICAL_SIGNALS:
+        ours = reference[name].values[1:1200]
+        assert np.max(np.abs(result[f"{unit}.{name}"][:1199] - ours)) <= 1e-9 * np.abs(ours).max(), name
+
+
+@pytest.mark.parametrize("scenario_path, models", [(PAPER, ("Hull", "Wing", "PitchController")),
+                                                   (VERTICAL_FOIL, ("Hull", "VerticalFoil", "FoilController"))])
+def test_osp_model_descriptions_declare_typed_groups_with_matching_units(tmp_path, scenario_path, models):
+    folder = export_osp(load_scenario(scenario_path, SETS), tmp_path / "osp")
     structure = ET.parse(folder / "OspSystemStructure.xml").getroot()
     assert structure.find(f"{{{OSP_NS}}}Algorithm").text == "fixedStep"
     expected_unit = {"Force": "N", "Torque": "N.m", "LinearVelocity": "m/s", "AngularVelocity": "rad/s",
                      "LinearDisplacement": "m", "AngularDisplacement": "rad"}
     seen_ports = set()
-    for model in ("Hull", "Wing", "PitchController"):
+    for model in models:
         md = {v.name: v for v in read_model_description(str(folder / f"{model}.fmu")).modelVariables}
         root = ET.parse(folder / f"{model}_OspModelDescription.xml").getroot()
         units = {u.get("name") for u in root.iter(f"{{{OSP_MD_NS}}}Unit")}
@@ -106,8 +157,9 @@ def test_osp_model_descriptions_declare_typed_groups_with_matching_units(tmp_pat
                     assert name in md, (model, name)
                     assert var.get("unit") == md[name].unit == expected_unit[kind], (model, name, kind)
                     assert var.get("unit") in units
-    assert {("Hull", "LinearMechanicalPort"), ("Wing", "LinearMechanicalPort"),
-            ("Hull", "AngularMechanicalPort"), ("Wing", "AngularMechanicalPort")} <= seen_ports
+    foil = models[1]
+    assert {("Hull", "LinearMechanicalPort"), (foil, "LinearMechanicalPort"),
+            ("Hull", "AngularMechanicalPort"), (foil, "AngularMechanicalPort")} <= seen_ports
     # every connection joins an output to an input that exist
     for conn in structure.iter(f"{{{OSP_NS}}}VariableConnection"):
         (a, b) = conn.findall(f"{{{OSP_NS}}}Variable")
@@ -310,3 +362,25 @@ def test_a_failing_flapfoil_fmu_reports_on_stderr_to_a_master_that_turned_loggin
     err = capfd.readouterr().err
     assert "Wing (wing_logging_off) failed in exit_initialization_mode" in err
     assert "ValueError: speed = 0.0: the wing needs a forward speed > 0 m/s" in err
+
+
+def test_exporting_units_whose_names_prefix_one_another_warns_of_fmpys_prefix_match(tmp_path, capsys):
+    """fmpy's simulate_ssp applies a parameter 'foil_controller.x' to a unit 'foil' (it matches by prefix, without
+    the dot) and fails: the CLI writes the archive (valid SSP) and says so, naming the units."""
+    from flapfoil.orchestrator.cli import main
+    from flapfoil.orchestrator.export import fmpy_prefix_clashes
+
+    assert fmpy_prefix_clashes(["hull", "foil", "foil_controller"]) == [("foil", "foil_controller")]
+    assert fmpy_prefix_clashes(["hull", "vertical_foil", "foil_controller", "controller", "wing"]) == []
+    text = VERTICAL_FOIL.read_text().replace("extends: paper_ss5_10p6kn.yaml",
+                                             f"extends: {ROOT / 'scenarios' / 'paper_ss5_10p6kn.yaml'}")
+    path = tmp_path / "prefixed.yaml"
+    path.write_text(text.replace("vertical_foil:", "foil:").replace("-> vertical_foil", "-> foil")
+                    .replace("- vertical_foil.", "- foil."))
+    assert main(["export", "ssp", str(path), str(tmp_path / "prefixed.ssp"), "--set", "simulation.duration=30"]) == 0
+    err = capsys.readouterr().err
+    assert "'foil' of 'foil_controller'" in err and "simulate_ssp" in err
+    assert (tmp_path / "prefixed.ssp").is_file()
+    assert main(["export", "ssp", str(VERTICAL_FOIL), str(tmp_path / "shipped.ssp"), "--set",
+                 "simulation.duration=30"]) == 0
+    assert "warning" not in capsys.readouterr().err

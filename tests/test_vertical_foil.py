@@ -144,7 +144,7 @@ def test_co_simulation_roll_in_small_waves_is_the_frequency_domain_models_with_a
     sh = scenario.ship
     held_d, held_c = htd.course_keeping(htd.CumminsModel(fit_lateral(db, speed).to_dict()), sh.sway_restoring_period,
                                         sh.yaw_restoring_period, sh.restoring_damping_ratio)
-    section = scenario.system.units["foil"].wing
+    section = scenario.system.units["vertical_foil"].wing
     foil = OrientedFoil(position=(section.x_position, 0.0, -section.depth), dihedral_deg=90.0, speed=speed,
                         rotation_centre=(sim.x_r, sim.z_r))
     law = scenario.system.units["foil_controller"].controller
@@ -212,7 +212,7 @@ def test_the_master_gives_a_foil_controller_the_lqr_gains_of_the_lateral_model()
     scenario = load_scenario(path, [f"{law}.law=anti_roll_lqr", f"{law}.motion_weight=[1.0,1.0]"])
     sim = CoSimulation(scenario, check_against_hull(scenario))
     units = scenario.system.units
-    params = sim.foil_controller_parameters(units["foil_controller"].controller, units["foil"].wing)
+    params = sim.foil_controller_parameters(units["foil_controller"].controller, units["vertical_foil"].wing)
     foil = OrientedFoil(position=(0.0, 0.0, -6.0), dihedral_deg=90.0, speed=sim.speed, rotation_centre=(sim.x_r, sim.z_r))
     db = load_lateral_database(default_lateral_database_path("paper_ship"))
     expected = anti_roll_lqr_gains(db, foil, 0.5, sim.speed, 1.0, 1.0, 1.0)
