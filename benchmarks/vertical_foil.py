@@ -2,6 +2,7 @@
 machine, same moment), and roll with and without the foil for two laws.
 
     python benchmarks/vertical_foil.py [--duration 600] [--repeats 3] [--figures-duration 3600]
+    (--figures-duration 0: the speed only)
 
 1. x real time of scenarios/paper_ss5_10p6kn.yaml (three FMUs, head seas) and of
    scenarios/vertical_foil_bow_quartering.yaml (hull with five modes, vertical foil, its controller),
@@ -45,9 +46,14 @@ def main():
             speed[name].append(record.time[-1] / record.wall_time)
     for name, values in speed.items():
         print(f"{name}: {statistics.median(values):.0f} x real time (median of {len(values)}: "
-              f"{', '.join(f'{v:.0f}' for v in values)}), {args.duration:g} s at h = 0.05 s")
-    ratio = statistics.median(speed["vertical_foil_bow_quartering"]) / statistics.median(speed["paper_ss5_10p6kn"])
-    print(f"vertical foil / head-sea paper case: {ratio:.2f}")
+              f"{', '.join(f'{v:.0f}' for v in values)}; best {max(values):.0f}), {args.duration:g} s at h = 0.05 s")
+    # a virtual machine whose CPU is stolen now and then: the best of the interleaved runs is the least
+    # disturbed, and the two ratios bracket the figure
+    a, b = speed["vertical_foil_bow_quartering"], speed["paper_ss5_10p6kn"]
+    print(f"vertical foil / head-sea paper case: {statistics.median(a) / statistics.median(b):.2f} (medians), "
+          f"{max(a) / max(b):.2f} (bests)")
+    if args.figures_duration <= 0:
+        return
     law = "system.units.foil_controller.controller"
     for label, sets in (("anti_roll, k_roll_rate 0.5 s", []), ("thrust law alone, k_roll_rate 0", [f"{law}.k_roll_rate=0"]),
                         ("anti_roll_lqr, weights (1, 1), 1", [f"{law}.law=anti_roll_lqr", f"{law}.motion_weight=[1.0,1.0]",

@@ -41,15 +41,17 @@ def test_bare_hull_significant_motions_match_the_frequency_domain(tmp_path):
 
 
 def test_with_wing_small_waves_match_the_coupled_reference_and_its_mean_thrust():
-    scenario = load_scenario(SCENARIOS / "small_waves_linear.yaml")  # Hs 0.5 m, 3 hours
+    # Hs 0.5 m; one hour of the scenario's three: the frequency domain sums the same 200 components, so the
+    # record's length only sets the beat terms' share (2026-12-16: 1 h within 0.26 % on all four, 3 h 0.27 %)
+    scenario = load_scenario(SCENARIOS / "small_waves_linear.yaml", ["simulation.duration=3600"])
     sim, db, c = time_domain_statistics(scenario)
     wing = sim.model_wing()
     fd = spectral_statistics(coupled_raos(db, wing, scenario.controller.feathering),
                              sea_components(scenario, sim.length), wing)
-    assert 4 * np.std(c["heave"]) == pytest.approx(fd["heave_significant_m"], rel=0.05)
-    assert 4 * np.std(c["pitch"]) == pytest.approx(fd["pitch_significant_rad"], rel=0.05)
-    assert np.mean(c["thrust"]) == pytest.approx(fd["mean_thrust_N"], rel=0.10)
-    assert np.sqrt(np.mean(c["angle_of_attack"] ** 2)) == pytest.approx(fd["alpha_rms_rad"], rel=0.05)
+    assert 4 * np.std(c["heave"]) == pytest.approx(fd["heave_significant_m"], rel=0.02)
+    assert 4 * np.std(c["pitch"]) == pytest.approx(fd["pitch_significant_rad"], rel=0.02)
+    assert np.mean(c["thrust"]) == pytest.approx(fd["mean_thrust_N"], rel=0.03)
+    assert np.sqrt(np.mean(c["angle_of_attack"] ** 2)) == pytest.approx(fd["alpha_rms_rad"], rel=0.02)
 
 
 def short(name, duration=120.0, **overrides):

@@ -202,7 +202,8 @@ def test_atomic_write_leaves_the_previous_file_when_the_writer_dies(tmp_path):
 
 def test_a_run_killed_with_sigkill_and_resumed_matches_the_uninterrupted_run(tmp_path):
     cmd = [sys.executable, "-m", "flapfoil.orchestrator.cli"]
-    sets = ["--set", "simulation.duration=3600", "--set", "simulation.compare_without_wing=false",
+    # 1800 s: five checkpoints' worth after the first, time enough (> 0.9 s at 1700 x real time) to kill it
+    sets = ["--set", "simulation.duration=1800", "--set", "simulation.compare_without_wing=false",
             "--set", "output.plots=false", "--quiet"]
     killed = tmp_path / "killed"
     proc = subprocess.Popen(cmd + ["run", str(PAPER), "--out", str(killed), "--checkpoint-every", "300s"] + sets,
