@@ -210,3 +210,41 @@ class SlaveSupport:
             print(report, file=sys.stderr, flush=True)
         raise RuntimeError(f"{self.modelName} unit {self.instance_name!r}, {what} at t = {time:.6g} s: "
                            f"{type(err).__name__}: {err}") from err
+
+
+class FoilSlaveSupport(SlaveSupport):
+    """What the two foil FMUs (Wing, VerticalFoil) share around their force models: the self-pitch rate and
+    acceleration by backward differences of the theta input, the step (``_evaluate`` at the step's end), and
+    the internal state that carries the theta history, the Wagner states and the wave probe's grid."""
+
+    def _start_theta_history(self):
+        self._theta_prev = float(self.theta)
+        self._theta_rate_prev = 0.0
+
+    def _theta_derivatives(self, dt):
+        """(theta rate, theta acceleration) over the step dt just taken (0, 0 at initialisation)."""
+        theta_rate = (float(self.theta) - self._theta_prev) / dt if dt > 0 else 0.0
+        theta_acc = (theta_rate - self._theta_rate_prev) / dt if dt > 0 else 0.0
+        return theta_rate, theta_acc
+
+    def _remember_theta(self, theta_rate):
+        self.theta_rate = theta_rate
+        self._theta_prev = float(self.theta)
+        self._theta_rate_prev = theta_rate
+
+    def do_step(self, current_time, step_size):
+        try:
+            self._evaluate(current_time + step_size, step_size)
+        except Exception as err:
+            self.fail("do_step", current_time, err)
+        return True
+
+    def _foil_state(self, wing, probe):
+        return {"wagner": list(wing.wagner_state), "theta_prev": self._theta_prev,
+                "theta_rate_prev": self._theta_rate_prev, "waves": probe.snapshot()}
+
+    def _restore_foil_state(self, wing, probe, internal):
+        wing.wagner_state = [float(v) for v in internal["wagner"]]
+        self._theta_prev = float(internal["theta_prev"])
+        self._theta_rate_prev = float(internal["theta_rate_prev"])
+        probe.restore(internal.get("waves"))

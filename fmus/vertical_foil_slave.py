@@ -45,7 +45,7 @@ _FROM_MODEL = tuple(name for name, _, _ in OUTPUTS if name != "incident_normal_v
 _PICK_FROM_MODEL = operator.itemgetter(*_FROM_MODEL)
 
 
-class VerticalFoil(fmu_support.SlaveSupport, Fmi2Slave):
+class VerticalFoil(fmu_support.FoilSlaveSupport, Fmi2Slave):
     author = "flapfoil"
     description = ("Flapping foil at any dihedral (90 deg: vertical, span down under the hull): quasi-steady "
                    "lifting-line forces (optional Wagner lift) from the hull's five modes, theta and the incident "
@@ -91,8 +91,7 @@ class VerticalFoil(fmu_support.SlaveSupport, Fmi2Slave):
                 self.water_density)
             x, y, z = self._foil.position
             self._probe = self.sea_components(waves).probe(x, z, self._foil.speed, y)
-            self._theta_prev = float(self.theta)
-            self._theta_rate_prev = 0.0
+            self._start_theta_history()
             self._evaluate(0.0, 0.0)
         except Exception as err:
             self.fail("exit_initialization_mode", 0.0, err)
@@ -101,8 +100,7 @@ class VerticalFoil(fmu_support.SlaveSupport, Fmi2Slave):
         f = self._foil
         v_y = self._probe.transverse_velocity(t, dt) if f.sin_g != 0.0 else 0.0
         v_z = self._probe.vertical_velocity(t, dt) if f.cos_g != 0.0 else 0.0
-        theta_rate = (float(self.theta) - self._theta_prev) / dt if dt > 0 else 0.0
-        theta_acc = (theta_rate - self._theta_rate_prev) / dt if dt > 0 else 0.0
+        theta_rate, theta_acc = self._theta_derivatives(dt)
         get = self.__dict__
         motion = oriented_foil.HullMotion(_DISPLACEMENTS(get), _VELOCITIES(get), _ACCELERATIONS(get))
         if dt > 0 and f.wing.unsteady:
@@ -110,26 +108,11 @@ class VerticalFoil(fmu_support.SlaveSupport, Fmi2Slave):
         out = f.forces(motion, self.theta, theta_rate, theta_acc, (v_y, v_z))
         get.update(zip(_FROM_MODEL, _PICK_FROM_MODEL(out)))
         self.incident_normal_velocity = f.sin_g * v_y + f.cos_g * v_z
-        self.theta_rate = theta_rate
-        self._theta_prev = float(self.theta)
-        self._theta_rate_prev = theta_rate
-
-    def do_step(self, current_time, step_size):
-        try:
-            self._evaluate(current_time + step_size, step_size)
-        except Exception as err:
-            self.fail("do_step", current_time, err)
-        return True
+        self._remember_theta(theta_rate)
 
     def internal_state(self):
-        if self._foil is None:
-            return {}
-        return {"wagner": list(self._foil.wing.wagner_state), "theta_prev": self._theta_prev,
-                "theta_rate_prev": self._theta_rate_prev, "waves": self._probe.snapshot()}
+        return {} if self._foil is None else self._foil_state(self._foil.wing, self._probe)
 
     def restore_internal_state(self, internal):
         if internal and self._foil is not None:
-            self._foil.wing.wagner_state = [float(v) for v in internal["wagner"]]
-            self._theta_prev = float(internal["theta_prev"])
-            self._theta_rate_prev = float(internal["theta_rate_prev"])
-            self._probe.restore(internal.get("waves"))
+            self._restore_foil_state(self._foil.wing, self._probe, internal)

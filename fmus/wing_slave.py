@@ -35,7 +35,7 @@ OUTPUTS = (("heave_force", "vertical force of the wing on the hull, +z up", "N")
                        "lagged angle beyond it, or a leading-edge vortex)", "1"))
 
 
-class Wing(fmu_support.SlaveSupport, Fmi2Slave):
+class Wing(fmu_support.FoilSlaveSupport, Fmi2Slave):
     author = "flapfoil"
     description = ("Flapping hydrofoil under the bow: quasi-steady lifting-line forces (optional Wagner lift "
                    "and added mass) from the hull motion, the self-pitch theta and the incident orbital velocity.")
@@ -103,17 +103,14 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
                                            self.kinematic_viscosity, profile_drag=self.profile_drag,
                                            span_efficiency=(self.span_efficiency or None), **options)
             self._probe = self.sea_components(waves).probe(self._wing.x_position, -self._wing.depth, self._wing.speed)
-            self._theta_prev = float(self.theta)
-            self._theta_rate_prev = 0.0
+            self._start_theta_history()
             self._evaluate(0.0, 0.0)
         except Exception as err:
             self.fail("exit_initialization_mode", 0.0, err)
 
     def _evaluate(self, t, dt):
         v_inc = self._probe.vertical_velocity(t, dt)
-        # the self-pitch rate and acceleration by backward differences of the theta input
-        theta_rate = (float(self.theta) - self._theta_prev) / dt if dt > 0 else 0.0
-        theta_acc = (theta_rate - self._theta_rate_prev) / dt if dt > 0 else 0.0
+        theta_rate, theta_acc = self._theta_derivatives(dt)
         k = wing.WingKinematics(self.heave, self.pitch, self.heave_velocity, self.pitch_velocity, self.theta,
                                 theta_rate, v_inc, self.heave_acceleration, self.pitch_acceleration, theta_acc)
         if dt > 0:
@@ -121,32 +118,19 @@ class Wing(fmu_support.SlaveSupport, Fmi2Slave):
         self.__dict__.update(self._wing.forces(k))  # its keys are output names, its values floats
         self.incident_vertical_velocity = v_inc
         self.incident_wave_elevation = self._probe.elevation(t, dt)
-        self.theta_rate = theta_rate
-        self._theta_prev = float(self.theta)
-        self._theta_rate_prev = theta_rate
+        self._remember_theta(theta_rate)
         self._time = t
-
-    def do_step(self, current_time, step_size):
-        try:
-            self._evaluate(current_time + step_size, step_size)
-        except Exception as err:
-            self.fail("do_step", current_time, err)
-        return True
 
     def internal_state(self):
         if self._wing is None:
             return {}
         ds = self._wing.dynamic_stall
-        return {"wagner": list(self._wing.wagner_state), "dynamic_stall": ds.state if ds else [],
-                "theta_prev": self._theta_prev,
-                "theta_rate_prev": self._theta_rate_prev, "t": self._time, "waves": self._probe.snapshot()}
+        return {**self._foil_state(self._wing, self._probe), "dynamic_stall": ds.state if ds else [],
+                "t": self._time}
 
     def restore_internal_state(self, internal):
         if internal and self._wing is not None:
-            self._wing.wagner_state = [float(v) for v in internal["wagner"]]
+            self._restore_foil_state(self._wing, self._probe, internal)
             if self._wing.dynamic_stall is not None:
                 self._wing.dynamic_stall.state = internal["dynamic_stall"]
-            self._theta_prev = float(internal["theta_prev"])
-            self._theta_rate_prev = float(internal["theta_rate_prev"])
             self._time = float(internal["t"])
-            self._probe.restore(internal.get("waves"))

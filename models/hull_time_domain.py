@@ -189,7 +189,28 @@ def select_fit(fits: dict, speed: float):
     return fits[best]
 
 
-class TimeDomainHull:
+class _OnWaveGrid:
+    """The wave part of a step from the sums on the step grid (a block of steps at a time), for the hulls
+    below: they give ``_sums``, ``_discretise(h)`` and ``_wave_parts(rows of sums)``."""
+
+    def _wave_part(self, t, dt):
+        """(w, eta): the step's wave part of the state update and the elevation at its end."""
+        sums = self._sums
+        h = sums.grid_step(dt)
+        if h != self._dt:
+            self._discretise(h)
+        found = sums.on_grid(t, dt)
+        if found is None:
+            w, eta = self._wave_parts(np.vstack([sums.at(t), sums.at(t + dt)]))
+            return w[0], eta[0]
+        block, m = found
+        if block is not self._block:
+            self._block_w, self._block_eta = self._wave_parts(block)
+            self._block = block
+        return self._block_w[m], self._block_eta[m]
+
+
+class TimeDomainHull(_OnWaveGrid):
     """Steps the Cummins model in a given sea with external forces held over each step.
 
     Each step is one matrix-vector product on the work vector (d modes: heave and pitch, or sway,
@@ -291,20 +312,7 @@ class TimeDomainHull:
 
     def step(self, t, dt, external_force):
         """Advance from t to t + dt with the external force (one value per mode) held."""
-        sums = self._sums
-        h = sums.grid_step(dt)
-        if h != self._dt:
-            self._discretise(h)
-        found = sums.on_grid(t, dt)
-        if found is None:
-            w, eta = self._wave_parts(np.vstack([sums.at(t), sums.at(t + dt)]))
-            w, eta = w[0], eta[0]
-        else:
-            block, m = found
-            if block is not self._block:
-                self._block_w, self._block_eta = self._wave_parts(block)
-                self._block = block
-            w, eta = self._block_w[m], self._block_eta[m]
+        w, eta = self._wave_part(t, dt)
         v, out = self._v, self._v_next
         d = self._d
         if d == 2:
@@ -349,7 +357,7 @@ class TimeDomainHull:
         self._block = None
 
 
-class TwoPlaneHull:
+class TwoPlaneHull(_OnWaveGrid):
     """The heave-pitch and the sway-roll-yaw :class:`TimeDomainHull` of one ship stepped as one unit.
 
     The hull's port-starboard symmetry uncouples the planes, so each keeps its own step matrix; what they
@@ -400,20 +408,7 @@ class TwoPlaneHull:
 
     def step(self, t, dt, external_force):
         """Advance from t to t + dt with the external forces held: (heave, pitch, sway, roll, yaw) [N, N m]."""
-        sums = self._sums
-        h = sums.grid_step(dt)
-        if h != self._dt:
-            self._discretise(h)
-        found = sums.on_grid(t, dt)
-        if found is None:
-            w, eta = self._wave_parts(np.vstack([sums.at(t), sums.at(t + dt)]))
-            w, eta = w[0], eta[0]
-        else:
-            block, m = found
-            if block is not self._block:
-                self._block_w, self._block_eta = self._wave_parts(block)
-                self._block = block
-            w, eta = self._block_w[m], self._block_eta[m]
+        w, eta = self._wave_part(t, dt)
         v, out, nv = self._v, self._v_next, self._nv
         dv, dl = self._dv, self._dl
         for i in range(dv):
