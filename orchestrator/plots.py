@@ -60,14 +60,7 @@ def plot_added_resistance(curves, path, title=""):
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title, fontsize=9)
-    return _save_figure(fig, path, 120)
-
-
-def _save_figure(fig, path, dpi):
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi, format="png")
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path, dpi=120)
 
 
 def plot_radiation_fit(fit, omega_e, added_mass, damping, path):
@@ -334,12 +327,12 @@ def plot_wing_raos(raos, overlay, path, title=""):
     return _save(fig, path, title)
 
 
-def _save(fig, path, title=""):
+def _save(fig, path, title="", dpi=120):
     """Title, write the PNG (its folder made), close the figure."""
     if title:
         fig.suptitle(title)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=dpi, format="png")
     plt.close(fig)
     return Path(path)
 
@@ -371,4 +364,4 @@ def plot_benefit_map(ds, states, annual, path, title=""):
         ax.set_ylabel("Hs [m]")
     if title:
         fig.suptitle(title)
-    return _save_figure(fig, path, 110)
+    return _save(fig, path, dpi=110)
