@@ -124,3 +124,60 @@ def test_oblique_regular_wave_roll_of_the_hull_fmu_is_the_frequency_domain_rao(h
     amplitude = math.hypot(c[0], c[1])
     expected = abs(complex(rao["roll"].values[0])) * height / 2
     assert abs(amplitude / expected - 1) < 0.03
+
+
+def test_the_two_plane_hull_steps_bit_for_bit_like_its_planes_apart_and_resumes_from_its_snapshot(db):
+    """TwoPlaneHull (the Hull FMU's five modes) shares the wave grid and the state vector of the heave-pitch and
+    sway-roll-yaw blocks: in an oblique irregular sea with forces on every mode and the quadratic roll damping,
+    its motions are those of the two TimeDomainHulls stepped one after the other, bit for bit; restored from a
+    snapshot mid-block (JSON round trip) into a new one, it continues with the same numbers."""
+    import json
+
+    from flapfoil.models.hydrodynamic_database import default_database_path, load_database
+    from flapfoil.models.radiation_fit import fit_hull
+    from flapfoil.models.waves import SeaState
+
+    vertical_db = load_database(default_database_path("paper_ship"))
+    speed = vertical_db.speeds[np.argmin(np.abs(vertical_db.speeds - U))]
+    vertical_model = htd.CumminsModel(fit_hull(vertical_db, speed).to_dict())
+    lateral_fit = fit_lateral(db, speed).to_dict()
+    held_damping, stiffness = htd.course_keeping(htd.CumminsModel(lateral_fit), 100.0, 20.0, 0.7)
+    lateral_model = htd.CumminsModel(lateral_fit, held_damping + np.diag([0.0, 5.0e5, 0.0]), stiffness)
+    sea = SeaState.from_parameters(hs=3.0, n_components=80, seed=3, heading_deg=150.0).components()
+    excitation = np.random.default_rng(1).standard_normal((sea.omega.size, 5)) * 1e5 * (1 + 1j)
+
+    def planes():
+        v = htd.TimeDomainHull(vertical_model, sea, excitation[:, :2])
+        v.set_initial(0.1, 0.01)
+        lat = htd.TimeDomainHull(lateral_model, sea, excitation[:, 2:], np.array([0.0, 3.0e6, 0.0]))
+        lat.set_initial_state((0.0, 0.05, 0.0))
+        return v, lat
+
+    def forces(k):
+        return tuple(f * np.sin(0.3 * k + i) for i, f in enumerate((2e4, 1e5, 1e4, 5e4, 1e5)))
+
+    n, dt = 700, 0.05  # past two blocks of 256 steps, through the ramp
+    v, lat = planes()
+    apart = []
+    for k in range(n):
+        f = forces(k)
+        v.step(k * dt, dt, f[:2])
+        lat.step(k * dt, dt, f[2:])
+        apart.append(v.motions() + lat.motions() + [v.wave_elevation_now])
+    together = htd.TwoPlaneHull(*planes())
+    joined = []
+    snap = None
+    for k in range(n):
+        together.step(k * dt, dt, forces(k))
+        joined.append(together.motions() + [together.wave_elevation_now])
+        if k == 400:
+            snap = json.loads(json.dumps(together.snapshot()))
+    assert np.array_equal(np.array(apart), np.array(joined))
+    assert np.std(np.array(joined)[:, 7]) > 0.01  # it rolls
+    resumed = htd.TwoPlaneHull(*planes())
+    resumed.restore(snap)
+    again = []
+    for k in range(401, n):
+        resumed.step(k * dt, dt, forces(k))
+        again.append(resumed.motions() + [resumed.wave_elevation_now])
+    assert np.array_equal(np.array(again), np.array(joined[401:]))
