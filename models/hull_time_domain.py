@@ -372,6 +372,9 @@ class TwoPlaneHull(_OnWaveGrid):
     def __init__(self, vertical: TimeDomainHull, lateral: TimeDomainHull):
         if vertical.speed != lateral.speed or vertical.waves is not lateral.waves:
             raise ValueError("the two planes of a hull must have the same speed and the same sea")
+        if vertical._quadratic is not None:
+            raise ValueError("the heave-pitch plane has a quadratic damping: TwoPlaneHull steps only the lateral "
+                             "plane's (the roll eddy damping)")
         self.vertical, self.lateral = vertical, lateral
         self.speed = vertical.speed
         self._nv = vertical._v.size
@@ -379,8 +382,8 @@ class TwoPlaneHull(_OnWaveGrid):
         # groups: each plane's (forces, elevation at the origin), as each computes them alone (the lateral
         # elevation column repeats the vertical's; dropping it would change the lateral sums' rounding)
         s_v, s_l = vertical._sums, lateral._sums
-        self._sums = WaveSumsOnSteps(s_v.omega_e, [s_v.coefficients, s_l.coefficients], s_v.ramp,
-                                     s_v.block_length)
+        self._sums = WaveSumsOnSteps.of_groups(s_v.omega_e, [s_v.coefficients, s_l.coefficients], s_v.ramp,
+                                               s_v.block_length)
         self._v = np.concatenate([vertical._v, lateral._v])
         self._v_next = np.zeros_like(self._v)
         self._out_idx = np.r_[0:3 * self._dv, self._nv:self._nv + 3 * self._dl]

@@ -307,23 +307,30 @@ class WaveSumsOnSteps:
     state repeats the same numbers bit for bit once h is restored (:meth:`snapshot`).  A time off
     the grid is evaluated directly.
 
-    coefficients: complex (n_components, m); ramp: the realisation's ramp factor r(t).  A list of such
-    arrays is a set of groups whose sums sit side by side, each group's computed by its own product: one
-    grid lookup per step for several users (the hull's two planes), and each group's values the same
-    floating-point operations as a :class:`WaveSumsOnSteps` of that group alone.
+    coefficients: complex (n_components, m); ramp: the realisation's ramp factor r(t).
+    :meth:`of_groups` makes one from several such arrays.
     """
 
     def __init__(self, omega_e, coefficients, ramp, block=256):
         self.omega_e = np.asarray(omega_e, dtype=float)
-        groups = coefficients if isinstance(coefficients, (list, tuple)) else [coefficients]
-        self._groups = [np.asarray(c, dtype=complex).reshape(self.omega_e.size, -1) for c in groups]
-        self.coefficients = self._groups[0] if len(self._groups) == 1 else np.hstack(self._groups)
+        self._groups = [np.asarray(coefficients, dtype=complex).reshape(self.omega_e.size, -1)]
+        self.coefficients = self._groups[0]
         self.ramp = ramp
         self.block_length = int(block)
         self._step = None  # the grid's step h [s]
         self._phasor_steps = None
         self._block_key = None
         self._block = None
+
+    @classmethod
+    def of_groups(cls, omega_e, groups, ramp, block=256):
+        """The sums of several coefficient arrays side by side, each group's computed by its own product: one
+        grid lookup per step for several users (the hull's two planes), and each group's values the same
+        floating-point operations as a :class:`WaveSumsOnSteps` of that group alone."""
+        sums = cls(omega_e, groups[0], ramp, block)
+        sums._groups = [np.asarray(c, dtype=complex).reshape(sums.omega_e.size, -1) for c in groups]
+        sums.coefficients = np.hstack(sums._groups)
+        return sums
 
     def at(self, t):
         """The m sums at time t [s] (direct evaluation)."""

@@ -639,13 +639,16 @@ def cmd_fmu_docs(args):
 
 
 def cmd_export(args):
+    import xml.etree.ElementTree as ET
+
     from .export import export_osp, export_ssp, fmpy_prefix_clashes, read_ssp
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.set or ())
     if args.format == "osp":
         out = export_osp(scenario, args.target, source=args.scenario)
-        models = "/".join(sorted(p.stem for p in out.glob("*.fmu")))
+        structure = ET.parse(out / "OspSystemStructure.xml").getroot()
+        models = "/".join(sorted({Path(e.get("source")).stem for e in structure.iter() if e.get("source")}))
         print(f"wrote {out}/: OspSystemStructure.xml, {models} .fmu and their _OspModelDescription.xml; "
               "open it in OSP's tools or run it with libcosim (cosim run / libcosimpy)")
     else:

@@ -130,7 +130,8 @@ def test_the_two_plane_hull_steps_bit_for_bit_like_its_planes_apart_and_resumes_
     """TwoPlaneHull (the Hull FMU's five modes) shares the wave grid and the state vector of the heave-pitch and
     sway-roll-yaw blocks: in an oblique irregular sea with forces on every mode and the quadratic roll damping,
     its motions are those of the two TimeDomainHulls stepped one after the other, bit for bit; restored from a
-    snapshot mid-block (JSON round trip) into a new one, it continues with the same numbers."""
+    snapshot mid-block (JSON round trip) into a new one, its own or one the Hull FMU wrote before it (a
+    checkpoint of older code), it continues with the same numbers."""
     import json
 
     from flapfoil.models.hydrodynamic_database import default_database_path, load_database
@@ -159,11 +160,14 @@ def test_the_two_plane_hull_steps_bit_for_bit_like_its_planes_apart_and_resumes_
     n, dt = 700, 0.05  # past two blocks of 256 steps, through the ramp
     v, lat = planes()
     apart = []
+    old_format = None  # the Hull FMU's state before TwoPlaneHull: the heave-pitch snapshot, the lateral one in it
     for k in range(n):
         f = forces(k)
         v.step(k * dt, dt, f[:2])
         lat.step(k * dt, dt, f[2:])
         apart.append(v.motions() + lat.motions() + [v.wave_elevation_now])
+        if k == 400:
+            old_format = json.loads(json.dumps({**v.snapshot(), "lateral": lat.snapshot()}))
     together = htd.TwoPlaneHull(*planes())
     joined = []
     snap = None
@@ -174,10 +178,11 @@ def test_the_two_plane_hull_steps_bit_for_bit_like_its_planes_apart_and_resumes_
             snap = json.loads(json.dumps(together.snapshot()))
     assert np.array_equal(np.array(apart), np.array(joined))
     assert np.std(np.array(joined)[:, 7]) > 0.01  # it rolls
-    resumed = htd.TwoPlaneHull(*planes())
-    resumed.restore(snap)
-    again = []
-    for k in range(401, n):
-        resumed.step(k * dt, dt, forces(k))
-        again.append(resumed.motions() + [resumed.wave_elevation_now])
-    assert np.array_equal(np.array(again), np.array(joined[401:]))
+    for saved in (snap, old_format):
+        resumed = htd.TwoPlaneHull(*planes())
+        resumed.restore(saved)
+        again = []
+        for k in range(401, n):
+            resumed.step(k * dt, dt, forces(k))
+            again.append(resumed.motions() + [resumed.wave_elevation_now])
+        assert np.array_equal(np.array(again), np.array(joined[401:]))

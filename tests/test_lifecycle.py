@@ -51,7 +51,9 @@ def error_of(capsys, argv):
 
 # --- 1. heap corruption at exit: a short loop of the stress script (300 + 300 runs: benchmarks/) -----------
 def test_stress_loop_of_short_runs_each_in_its_own_process_ends_cleanly(tmp_path):
-    for mode, runs in (("normal", 1), ("failing", 1)):  # the script end to end; the 300 + 300 are the benchmark's
+    # the script end to end on its first case of each mode (calm sea; a controller that raises); the other cases
+    # (small waves, the paper sea, a NaN output) and the 300 + 300 are the benchmark's (the NaN path: test_reliability)
+    for mode, runs in (("normal", 1), ("failing", 1)):
         done = subprocess.run([sys.executable, str(REPO / "benchmarks" / "stress_lifecycle.py"), "--mode", mode,
                                "--runs", str(runs), "--duration", "30", "--out", str(tmp_path / mode)],
                               capture_output=True, text=True, env=dict(os.environ))
