@@ -83,14 +83,19 @@ def _factor(x):
 
 
 class InterruptGuard:
-    """Ctrl-C as a flag for the duration of a run (main thread only; elsewhere a no-op)."""
+    """Ctrl-C as a flag for the duration of a run (main thread only; elsewhere a no-op).
+
+    A SIGINT the process was started ignoring stays ignored (a job a non-interactive shell starts with ``&``
+    gets it so, for the terminal's Ctrl-C is meant for the foreground command): as Python itself does, and
+    as ``flapfoil sweep`` does with its Dask client."""
 
     def __init__(self):
         self.interrupted = False
         self._previous = None
 
     def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN):
             self._previous = signal.signal(signal.SIGINT, self._handler)
         return self
 

@@ -1,5 +1,7 @@
 """A minimal fmpy driver for single FMUs in tests (the orchestrator is the real master)."""
 
+import signal
+
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
@@ -85,3 +87,15 @@ def controller_fmu(tmp_path, name, t_fail, action):
     script = tmp_path / f"{name}.py"
     script.write_text(RAISING.replace("{t_fail}", str(t_fail)).replace("{action}", action))
     return FmuBuilder.build_FMU(script, dest=tmp_path, needsExecutionTool=False)
+
+
+def default_sigint():
+    """``preexec_fn`` of a child process a test will Ctrl-C: SIGINT at its default, as under a terminal.  A
+    suite started as a background job of a non-interactive shell (``pytest ... &``) passes SIGINT ignored to
+    its children, and an ignored SIGINT stays ignored in Python and in flapfoil."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def ignored_sigint():
+    """``preexec_fn``: SIGINT ignored, as a background job of a non-interactive shell gets it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -190,9 +190,11 @@ def test_result_files_get_the_mode_the_umask_gives(tmp_path):
 
 # --- 8. Ctrl-C ----------------------------------------------------------------------------------------------------
 def test_ctrl_c_keeps_the_partial_results_marked_interrupted_and_exits_130(tmp_path):
+    from fmu_helpers import default_sigint
+
     out = tmp_path / "out"
     proc = subprocess.Popen(CLI + ["run", str(PAPER), "--out", str(out), "--set", "output.plots=false"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     line = proc.stderr.readline()  # progress, as plain lines on a pipe, from the first step
     assert line.startswith("co-simulation:"), line
     time.sleep(0.5)
@@ -207,6 +209,24 @@ def test_ctrl_c_keeps_the_partial_results_marked_interrupted_and_exits_130(tmp_p
         assert ds.attrs["status"] == "interrupted"
         assert 0 < float(ds.time[-1]) < 10800
         assert float(ds.time[-1]) == pytest.approx(summary["simulated_time_s"], abs=0.5)
+
+
+def test_a_run_started_with_ctrl_c_ignored_keeps_ignoring_it(tmp_path):
+    """A background job of a non-interactive shell starts with SIGINT ignored (the terminal's Ctrl-C is for the
+    foreground command): the run does not install its Ctrl-C flag over that, and a SIGINT leaves it running to
+    the end (exit 0, status ok), as Python and the sweep's Dask client leave it."""
+    from fmu_helpers import ignored_sigint
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen(CLI + ["run", str(PAPER), "--out", str(out), "--set", "output.plots=false", "--set",
+                                   "simulation.duration=600", "--set", "simulation.compare_without_wing=false"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=ignored_sigint)
+    line = proc.stderr.readline()
+    assert line.startswith("co-simulation:"), line
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"
 
 
 # --- 10, 14-19: input checks ----------------------------------------------------------------------------------------

@@ -150,9 +150,11 @@ def test_ctrl_c_during_a_sweep_marks_the_unfinished_cases_interrupted_and_resume
     import time
 
     path = sweep_file(tmp_path, "  controller.feathering: [0.0, 0.25, 0.5, 0.75]\n")
+    from fmu_helpers import default_sigint
+
     proc = subprocess.Popen([sys.executable, "-m", "flapfoil.orchestrator.cli", "sweep", str(path), "--workers", "1",
                              "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ))
+                            env=dict(os.environ), preexec_fn=default_sigint)
     deadline = time.time() + 240
     # case.json is the last file a finished case writes (summary.json comes before it)
     while not list((tmp_path / "out" / "cases").glob("*/case.json")) and time.time() < deadline:
