@@ -15,7 +15,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from .scenario import ScenarioError
+from .sections import ScenarioError
 
 #: what a controller may measure (the roles of a controller FMU the user brings)
 CONTROLLER_ROLES = ("heave", "pitch", "heave_velocity", "pitch_velocity", "speed", "wing_vertical_velocity")

@@ -666,7 +666,7 @@ def system_from_section(scenario: Scenario, source="scenario") -> System:
     for name, u in sec.units.items():
         kind = u.kind or FOREIGN
         units[name] = Unit(name, kind, fmu=u.fmu, parameters=dict(u.parameters), variables=dict(u.variables),
-                           role=u.role, wing=u.wing, controller=u.controller)
+                           role=u.role, section=u.own_section())
     where = f"{source}: key 'system.connections'"
     return System(units, [Connection(*parse_connection(text, where)) for text in sec.connections], source)
 

@@ -121,15 +121,18 @@ def summarise(record, scenario, wing_arm=None, bare=None):
         if "roll" in c:  # the lateral modes (ship.lateral)
             s.update(_lateral_statistics(c))
         if len(wings) == 1:
-            s.update(_wing_statistics(c, scenario))
-            s.update(trust_statistics(c, scenario))
+            s.update(_foil_statistics(c))
+            s.update(trust_statistics(c, scenario, system))
         elif wings:  # the system's total thrust and power; each wing's statistics under "wings"
             th = c["thrust"]
             s.update({"mean_thrust_N": float(np.mean(th)), "mean_thrust_kp": float(np.mean(th) / KILOPOND),
                       "thrust_std_N": float(np.std(th)), "thrust_max_N": float(np.max(th)),
                       "mean_actuator_power_W": float(np.mean(c["actuator_power"]))})
-            s["wings"] = {w: _wing_statistics({k.split(".", 1)[1]: v[keep] for k, v in record.columns.items()
-                                               if k.startswith(w + ".")}, scenario) for w in wings}
+            s["wings"] = {}
+            for w in wings:
+                own = {k.split(".", 1)[1]: v[keep] for k, v in record.columns.items() if k.startswith(w + ".")}
+                s["wings"][w] = {**_foil_statistics(own),
+                                 **kinds.kind_of(system.units[w]).statistics(w, system.units[w], scenario, own)}
             _, half, cv, windows = batch_means(th, scenario.simulation.step, scenario.simulation.statistics_window)
             s.update({"mean_thrust_ci95_N": half, "thrust_window_cv": cv, "statistics_windows": windows,
                       "thrust_negative_fraction": float(np.mean(th < 0))})
@@ -179,14 +182,12 @@ def describe_sea(scenario):
     return f"{spectrum} Hs {sea.hs:g} m, Tp {sea.tp:g} s, {heading}"
 
 
-def _wing_statistics(c, scenario):
+def _foil_statistics(c):
     th = c["thrust"]
     return {"mean_thrust_N": float(np.mean(th)), "mean_thrust_kp": float(np.mean(th) / KILOPOND),
             "thrust_std_N": float(np.std(th)), "thrust_max_N": float(np.max(th)),
             "alpha_rms_rad": float(np.sqrt(np.mean(c["angle_of_attack"] ** 2))),
             "stall_time_fraction": float(np.mean(c["stalled"] > 0.5)),
-            "alpha_beyond_naca0012_stall_fraction": float(np.mean(
-                np.abs(c["angle_of_attack"]) > _naca0012_stall_angle(scenario))),
             "mean_actuator_power_W": float(np.mean(c["actuator_power"])),
             **({"wing_vertical_significant_m": 4 * float(np.std(c["wing_vertical_displacement"]))}
                if "wing_vertical_displacement" in c else {}),
@@ -232,39 +233,21 @@ def integrated_autocorrelation_time(x, dt, c=5.0):
     return float(tau[ok[0]] * dt) if ok.size else float(tau[-1] * dt)
 
 
-def trust_statistics(c, scenario):
-    """What tells a reader how far to trust a run's numbers: the mean thrust's 95 % interval and window
-    spread, how often thrust is negative and theta at its limits, and how close the wing comes to the surface.
+def trust_statistics(c, scenario, system=None):
+    """How far the mean thrust can be trusted, and what each unit's kind adds (a controller's time at its
+    limits, a wing's submergence and its time beyond stall: UnitKind.statistics), for a system with one foil.
 
     c: the recorded columns after the ramp (every macro step).
-
-    Submergence (docs/paper_case.md): the least depth of the wing's root chord line below the local
-    incident wave surface, s = d + eta(x_w) - z_w - max(p c_r sin beta, -(1 - p) c_r sin beta), with
-    z_w = xi3 - (x_w - x_r) xi5 the pivot's vertical motion, beta = theta - xi5 the chord's nose-up angle,
-    p the pivot fraction; the hull's own waves (bow wave, radiation, diffraction) are not in eta.
     """
-    from .scenario import wing_sections
+    from .master import scenario_system
 
-    sections = wing_sections(scenario)
-    sim, w, ctl = scenario.simulation, (sections[0][1] if sections else scenario.wing), scenario.controller
-    h = sim.step
+    system = system or scenario_system(scenario)
     thrust = c["thrust"]
-    _, half, cv, windows = batch_means(thrust, h, sim.statistics_window)
+    _, half, cv, windows = batch_means(thrust, scenario.simulation.step, scenario.simulation.statistics_window)
     out = {"mean_thrust_ci95_N": half, "thrust_window_cv": cv, "statistics_windows": windows,
            "thrust_negative_fraction": float(np.mean(thrust < 0))}
-    theta = c["theta"]
-    if ctl.fmu is None:  # a foreign controller's own limits are not known here
-        at_angle = np.abs(theta) >= math.radians(ctl.theta_max_deg) * (1 - 1e-12)
-        at_rate = np.zeros_like(at_angle)
-        at_rate[1:] = np.abs(np.diff(theta)) >= math.radians(ctl.theta_rate_max_deg) * h * (1 - 1e-9)
-        out["theta_limited_fraction"] = float(np.mean(at_angle | at_rate))
-    if "incident_wave_elevation" in c:
-        beta = theta - c["pitch"]
-        rise = w.root_chord * np.maximum(w.pivot_fraction * np.sin(beta), -(1 - w.pivot_fraction) * np.sin(beta))
-        depth = w.depth + c["incident_wave_elevation"] - c["wing_vertical_displacement"] - rise
-        mean_chord = 0.5 * (w.root_chord + w.tip_chord)  # S / b of the trapezoid
-        out.update({"wing_submergence_min_m": float(np.min(depth)), "wing_near_surface_fraction":
-                    float(np.mean(depth < mean_chord)), "wing_mean_chord_m": mean_chord})
+    for name, unit in system.units.items():
+        out.update(kinds.kind_of(unit).statistics(name, unit, scenario, c))
     return out
 
 
@@ -532,16 +515,6 @@ def _finish(out, notes, missing):
             parts.append(f"left out {', '.join(keys)}: {why}")
     out["balance_note"] = "; ".join(parts)
     return out
-
-
-def _naca0012_stall_angle(scenario):
-    """Geometric stall angle of the scenario's wing on the NACA 0012 curve (reported even for linear lift)."""
-    from flapfoil.models.lift_curves import LiftCurve
-    from flapfoil.models.wing import WingGeometry
-
-    w = scenario.wing
-    ar = WingGeometry(w.span, w.root_chord, w.tip_chord, w.sweep_deg, w.pivot_fraction).aspect_ratio
-    return LiftCurve("naca0012_static", ar).stall_angle
 
 
 def result_files(dataset, summary, plots=True, wing_arm=None):

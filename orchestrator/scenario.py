@@ -19,20 +19,13 @@ from typing import Literal, Optional
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, Field, ValidationError, create_model, field_validator, model_validator
 
 from flapfoil.models.constants import KNOT
-from flapfoil.models.lift_curves import PROFILE_DRAG_NACA0012
 
-
-class ScenarioError(ValueError):
-    """A scenario the user wrote is wrong: the message names the file, the key, the value and what was expected."""
-
-
-class _Section(BaseModel):
-    # allow_inf_nan=False: ``.nan`` or ``.inf`` is "not a finite number", not a failed bound check
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
-
+from . import kinds
+from .sections import ScenarioError
+from .sections import Section as _Section
 
 #: the FMUs take the seed as an FMI Integer (32-bit signed): larger seeds would wrap or fail inside them
 SEED_MAX = 2**31 - 1
@@ -132,101 +125,6 @@ class Sea(_Section):
         return v
 
 
-class Wing(_Section):
-    enabled: bool = True
-    span: float = Field(default=6.0, gt=0)
-    root_chord: float = Field(default=1.0, gt=0)
-    tip_chord: float = Field(default=0.5, gt=0)
-    sweep_deg: float = Field(default=9.4, gt=-60, lt=60)
-    pivot_fraction: float = Field(default=1.0 / 3.0, ge=0, le=1)
-    x_position: float = Field(default=15.0, description="pivot x from midship, forward + [m]")
-    depth: float = Field(default=7.0, gt=0, description="pivot depth below the calm waterline [m]")
-    lift_model: Literal["linear", "naca0012_static", "naca0012_dynamic_stall"] = "linear"
-    reynolds: Optional[float] = Field(default=None, ge=1e4, le=1e7,
-                                      description="Re of the NACA 0012 section data (default U c_mac / nu)")
-    unsteady: bool = False
-    chi: float = Field(default=1.0, gt=0, le=2)
-    include_thrust_moment: bool = True
-    # the paper's assumptions as options; the defaults are the physical reading (docs/paper_case.md)
-    inflow: Literal["relative", "hull_motion"] = Field(
-        default="relative", description="relative: hull motion and incident orbital velocity in phi; hull_motion: "
-                                        "the paper's eq. 3, orbital velocity left out")
-    lift_normal_to: Literal["inflow", "chord"] = Field(
-        default="inflow", description="lift normal to the relative inflow (T = L sin phi) or to the chord "
-                                      "(T = L sin(pitch - theta))")
-    dynamic_pressure: Literal["inflow", "forward_speed"] = Field(
-        default="inflow", description="1/2 rho |V|^2 S or 1/2 rho U^2 S")
-    drag: Literal["none", "parametric"] = Field(
-        default="none", description="drag of the LINEAR lift model only: none (the paper's) or the parametric polar "
-                                    "C_D0 + C_L^2/(pi AR e); the NACA 0012 curve has its own section drag")
-    drag_cd0: float = Field(default=PROFILE_DRAG_NACA0012, ge=0, lt=1,
-                            description="C_D0 of the parametric polar (NACA 0012 at zero lift, Ladson 1988)")
-    span_efficiency: Optional[float] = Field(default=None, gt=0, le=1,
-                                             description="e of the parametric polar (default: the planform's, "
-                                                         "Glauert's lifting line)")
-
-    @model_validator(mode="after")
-    def _drag_for_linear_lift(self):
-        if self.drag == "parametric" and self.lift_model != "linear":
-            raise ValueError(f"drag = 'parametric' is the linear model's polar; with lift_model = "
-                             f"{self.lift_model!r} the section data give the drag: expected drag = 'none'")
-        return self
-    dihedral_deg: float = Field(default=90.0, ge=-90, le=90, description="kind vertical_foil: 0 span horizontal, "
-                                "90 span vertical (the bow wing, kind wing, is horizontal)")
-    y_position: float = Field(default=0.0, description="kind vertical_foil: centre y, port + [m] (depth is "
-                              "the centre's depth)")
-
-
-class ControllerFMU(_Section):
-    path: str
-    variables: dict[str, str] = Field(default_factory=dict,
-                                      description="role -> variable name in the FMU (theta is required)")
-    parameters: dict[str, float | int | str | bool] = Field(default_factory=dict)
-
-
-class Controller(_Section):
-    law: Literal["paper", "state_feedback", "anti_roll", "anti_roll_lqr"] = Field(
-        default="paper", description="kind controller: paper, state_feedback; kind foil_controller: anti_roll "
-                                     "(k_roll, k_roll_rate given), anti_roll_lqr (both by LQR with motion_weight "
-                                     "on roll and roll rate, theta_weight)")
-    feathering: float = Field(default=0.5, ge=0, le=1, description="w of the paper's law")
-    k_roll: float = Field(default=0.0, description="kind foil_controller: theta per rad of roll [-]")
-    k_roll_rate: float = Field(default=0.0, description="kind foil_controller: theta per rad/s of roll rate [s]")
-    gains: Optional[list[float]] = Field(default=None, description="state feedback K on heave, pitch, rates")
-    motion_weight: list[float] = Field(default=[1.0, 100.0], description="LQR weights on heave, pitch")
-    theta_weight: float = Field(default=1.0, gt=0, description="LQR weight on theta")
-    theta_max_deg: float = Field(default=20.0, gt=0, le=90)
-    theta_rate_max_deg: float = Field(default=60.0, gt=0)
-    angle_reference: Literal["hull", "absolute"] = Field(
-        default="hull", description="hull: theta relative to the hull; absolute: the law's angle is to the horizon "
-                                    "(the controller adds the hull's pitch, the paper's eq. 1-3 reading)")
-    measures: Literal["hull_motion", "inflow"] = Field(
-        default="hull_motion", description="hull_motion: dz_w/dt from the hull's rates; inflow: the relative "
-                                           "vertical velocity at the wing, waves included (paper law only)")
-    fmu: Optional[ControllerFMU] = None
-
-    @model_validator(mode="after")
-    def _inflow_sensor_for_the_paper_law(self):
-        if self.measures == "inflow" and (self.law != "paper" or self.fmu is not None):
-            raise ValueError("measures = 'inflow' is an option of the built-in paper law; expected law = 'paper' "
-                             "and no controller fmu")
-        return self
-
-    @field_validator("gains")
-    @classmethod
-    def _four_gains(cls, v):
-        if v is not None and len(v) != 4:
-            raise ValueError(f"expected 4 gains (heave, pitch, heave rate, pitch rate), got {len(v)}")
-        return v
-
-    @field_validator("motion_weight")
-    @classmethod
-    def _two_weights(cls, v):
-        if len(v) != 2 or any(w < 0 for w in v):
-            raise ValueError("expected two weights >= 0 (heave, pitch)")
-        return v
-
-
 class Simulation(_Section):
     duration: float = Field(default=10800.0, gt=0, le=1e7, description="simulated time [s]")
     step: float = Field(default=0.05, gt=0, description="macro step [s]")
@@ -254,34 +152,56 @@ class Simulation(_Section):
         return self
 
 
-#: the vertical foil's controller laws (kind foil_controller)
-ANTI_ROLL_LAWS = ("anti_roll", "anti_roll_lqr")
+def _kind_sections() -> dict:
+    """{section key: (its pydantic model, [the kinds whose units take it])} of the registered kinds, in the
+    registry's order (the project's kinds first)."""
+    out = {}
+    for name, r in kinds.registry().items():
+        if r.kind.section_key:
+            out.setdefault(r.kind.section_key, (r.kind.section, []))[1].append(name)
+    return out
 
 
-class SystemUnit(_Section):
-    """One unit of a ``system:``: a built-in ``kind`` or an ``fmu`` file, with parameter values."""
+#: the kinds' sections: each is a section of the scenario (the ship template's, the default of every unit of
+#: a kind that takes it) and of a ``system.units`` entry of such a kind (that unit's own, the scenario's changed)
+KIND_SECTIONS = _kind_sections()
+
+
+class _SystemUnitFields(_Section):
+    """One unit of a ``system:``: a registered ``kind`` or an ``fmu`` file, with parameter values (and, for
+    a kind with a section, that unit's own section under the section's key)."""
 
     kind: Optional[str] = Field(
         default=None, description="a registered unit kind (`flapfoil kinds`; its parameters come from the "
                                   "scenario's sections)")
     fmu: Optional[str] = Field(default=None, description="an FMI 2.0 co-simulation FMU file instead of a kind")
-    role: Optional[Literal["hull", "wing", "controller"]] = Field(
-        default=None, description="what an FMU stands in for (the comparison run without the wing drops "
-                                  "wings and controllers)")
+    role: Optional[str] = Field(
+        default=None, description="the kind whose place an FMU takes in the ship (hull, wing, controller: the "
+                                  "comparison run without the foils drops foils and what drives them)")
     variables: dict[str, str] = Field(default_factory=dict,
                                       description="FMU: name used in the system -> the FMU's own variable name")
     parameters: dict[str, float | int | str | bool] = Field(default_factory=dict,
                                                             description="FMU variable values (parameters, "
                                                                         "or the value of an unconnected input)")
-    wing: Optional[Wing] = Field(default=None, description="kind wing: this wing's section (the scenario's "
-                                                           "wing section with these keys changed)")
-    controller: Optional[Controller] = Field(default=None, description="kind controller: this controller's "
-                                                                       "section (the scenario's, changed)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _registered_kind(cls, data):
+        """An unknown kind is the error, not the keys of its section that no registered kind declares."""
+        if isinstance(data, dict) and isinstance(data.get("kind"), str):
+            try:
+                kinds.get(data["kind"])
+            except kinds.UnknownKind as err:
+                raise ValueError(str(err)) from None
+        return data
+
+    def own_section(self):
+        """The unit's own section of its kind (None: the scenario's, or the kind has none)."""
+        key = kinds.get(self.kind).section_key if self.kind is not None else None
+        return getattr(self, key) if key else None
 
     @model_validator(mode="after")
     def _kind_or_fmu(self):
-        from . import kinds
-
         if (self.kind is None) == (self.fmu is None):
             raise ValueError(f"give a unit kind ({', '.join(k for k in kinds.names() if k != 'fmu')}) or an fmu "
                              "file, not both and not neither")
@@ -292,17 +212,26 @@ class SystemUnit(_Section):
                 raise ValueError(str(err)) from None
             if kind.name == "fmu":
                 raise ValueError("kind 'fmu' is given by an fmu file: give 'fmu: FILE' instead")
-        for key in ("wing", "controller"):
-            owners = [k.name for k in (r.kind for r in kinds.registry().values()) if k.section_key == key]
+        for key, (_, owners) in KIND_SECTIONS.items():
             if getattr(self, key) is not None and self.kind not in owners:
                 raise ValueError(f"a {key!r} section belongs to a unit of kind {' or '.join(owners)}")
         if self.kind is not None and (self.variables or self.role):
             raise ValueError("'variables' and 'role' belong to an fmu unit")
-        if self.controller is not None and self.controller.fmu is not None:
-            raise ValueError("a built-in controller unit has no 'controller.fmu': give the unit an fmu instead")
+        if self.role is not None:
+            roles = [k for k in kinds.names() if k != "fmu"]
+            if self.role not in roles:
+                raise ValueError(f"role {self.role!r}: expected the kind whose place the FMU takes, one of "
+                                 f"{', '.join(roles)}")
         if self.kind is not None:
             kind.check_unit(self)
         return self
+
+
+SystemUnit = create_model(
+    "SystemUnit", __base__=_SystemUnitFields, __module__=__name__, __doc__=_SystemUnitFields.__doc__,
+    **{key: (Optional[model], Field(default=None, description=f"kind {' or '.join(owners)}: this unit's {key} "
+                                    f"section (the scenario's {key} section with these keys changed)"))
+       for key, (model, owners) in KIND_SECTIONS.items()})
 
 
 class SystemSection(_Section):
@@ -338,42 +267,31 @@ class Output(_Section):
     plots: bool = True
 
 
-class Scenario(_Section):
-    name: str = "scenario"
-    description: str = ""
-    ship: Ship = Field(default_factory=Ship)
-    sea: Sea = Field(default_factory=Sea)
-    wing: Wing = Field(default_factory=Wing)
-    controller: Controller = Field(default_factory=Controller)
-    simulation: Simulation = Field(default_factory=Simulation)
-    seakeeping: Seakeeping = Field(default_factory=Seakeeping)
-    output: Output = Field(default_factory=Output)
-    system: Optional[SystemSection] = Field(default=None, description="units and connections; without it the "
-                                                                      "built-in ship template")
+class _ScenarioMethods(_Section):
+    """A scenario: the ship, the sea, the kinds' sections (``wing:``, ``controller:``, those of installed
+    kinds), the simulation, where the criteria are evaluated, the output, and the system that runs."""
 
     @model_validator(mode="before")
     @classmethod
     def _unit_sections_from_the_scenario(cls, data):
-        """A unit's ``wing:`` / ``controller:`` changes the scenario's section of that name (written once)."""
+        """A unit's section (``wing:``, ``controller:``) changes the scenario's section of that name (written
+        once); the keys a section says a unit does not inherit (a controller's ``fmu``) are not taken."""
         system = data.get("system") if isinstance(data, dict) else None
         units = system.get("units") if isinstance(system, dict) else None
         if isinstance(units, dict):
             for unit in units.values():
-                for key in ("wing", "controller"):
+                for key, (model, _) in KIND_SECTIONS.items():
                     if isinstance(unit, dict) and isinstance(unit.get(key), dict):
                         base = data.get(key) if isinstance(data.get(key), dict) else {}
-                        base = {k: v for k, v in base.items() if k != "fmu"}
+                        kept = getattr(model, "not_inherited_by_units", ())
+                        base = {k: v for k, v in base.items() if k not in kept}
                         unit[key] = _deep_merge(base, unit[key])
         return data
 
     @model_validator(mode="after")
-    def _bow_wing_controller_law(self):
-        """The scenario's own controller section drives the bow wing wherever no unit gives its own: not with
-        the vertical foil's laws."""
-        if self.controller.law in ANTI_ROLL_LAWS and (self.system is None or any(
-                u.kind == "controller" and u.controller is None for u in self.system.units.values())):
-            raise ValueError(f"controller.law = {self.controller.law!r} is the vertical foil's (a system unit of kind "
-                             "foil_controller); the bow wing's controller takes paper or state_feedback")
+    def _kinds_accept_the_scenario(self):
+        for r in kinds.registry().values():
+            r.kind.check_scenario(self)
         return self
 
     def digest(self) -> str:
@@ -389,6 +307,17 @@ class Scenario(_Section):
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False)
+
+
+Scenario = create_model(
+    "Scenario", __base__=_ScenarioMethods, __module__=__name__, __doc__=_ScenarioMethods.__doc__,
+    name=(str, "scenario"), description=(str, ""),
+    ship=(Ship, Field(default_factory=Ship)), sea=(Sea, Field(default_factory=Sea)),
+    **{key: (model, Field(default_factory=model)) for key, (model, _) in KIND_SECTIONS.items()},
+    simulation=(Simulation, Field(default_factory=Simulation)),
+    seakeeping=(Seakeeping, Field(default_factory=Seakeeping)), output=(Output, Field(default_factory=Output)),
+    system=(Optional[SystemSection], Field(default=None, description="units and connections; without it the "
+                                                                       "built-in ship template")))
 
 
 def scenario_files(data: dict) -> dict:
@@ -635,12 +564,24 @@ def scenario_from_dict(data: dict, source="scenario", path=None, overrides=None)
     return scenario
 
 
-def wing_sections(scenario: Scenario):
-    """(key, wing section) of every built-in wing the scenario runs."""
-    if scenario.system is None:
-        return [("wing", scenario.wing)] if scenario.wing.enabled else []
-    return [(f"system.units.{name}.wing", unit.wing or scenario.wing)
-            for name, unit in scenario.system.units.items() if unit.kind == "wing"]
+def unit_sections(scenario: Scenario):
+    """(key, kind, section) of every unit of the scenario's system whose kind has a section: the key where the
+    user writes it (``wing``, ``system.units.NAME.wing``), the unit's kind, the section it runs with."""
+    if scenario.system is None:  # the ship template: its units take the scenario's sections
+        from .system import ship_system
+
+        units = [(None, kinds.get(u.kind)) for u in ship_system(scenario).units.values()]
+    else:
+        units = [(name, kinds.get(u.kind)) for name, u in scenario.system.units.items() if u.kind is not None]
+    out = []
+    for name, kind in units:
+        key = kind.section_key
+        if key is None:
+            continue
+        own = getattr(scenario.system.units[name], key) if name is not None else None
+        out.append((key if name is None else f"system.units.{name}.{key}", kind,
+                    own if own is not None else getattr(scenario, key)))
+    return out
 
 
 #: recorded samples after the ramp a run needs for its statistics and plots (the plots want > 10 samples)
@@ -755,23 +696,6 @@ def check_against_hull(scenario: Scenario, source="scenario"):
     if w_top is not None:
         _check_step_resolves_the_sea(scenario, source, w_top, U)
     B = float(db.dataset.attrs.get("beam_m", PAPER_HYDROSTATICS["beam_m"]))
-    for key, wing in wing_sections(scenario):
-        if wing.span > B:
-            raise ScenarioError(
-                f"{source}: key '{key}.span' = {wing.span:g} m: wider than the hull's beam ({B:g} m); expected "
-                f"span <= {B:g} m (a bow wing stays within the hull's breadth, as the paper's 6 m wing under "
-                f"its 6.7 m beam: its tips clear quays and locks, and the wing stays in the flow under the bow "
-                f"that the hull's motion defines)")
-        if wing.tip_chord > wing.root_chord:
-            raise ScenarioError(f"{source}: key '{key}.tip_chord' = {wing.tip_chord}: expected <= {key}.root_chord "
-                                f"= {wing.root_chord}")
-        if wing.depth <= T:
-            raise ScenarioError(f"{source}: key '{key}.depth' = {wing.depth} m: the wing would be above the keel "
-                                f"(draught {T} m); expected depth > {T} m")
-        if wing.depth > 0.5 * L:
-            raise ScenarioError(f"{source}: key '{key}.depth' = {wing.depth} m: deeper than half the ship length "
-                                f"({0.5 * L} m) is not a bow wing; expected depth <= {0.5 * L} m")
-        if abs(wing.x_position) > 0.75 * L:
-            raise ScenarioError(f"{source}: key '{key}.x_position' = {wing.x_position} m: expected within "
-                                f"{0.75 * L} m of midship")
+    for key, kind, section in unit_sections(scenario):
+        kind.check_against_ship(key, section, length=L, beam=B, draught=T, source=source)
     return db

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import math
 
-from .scenario import Scenario
-
 SEA_KIND_CODES = {("irregular", "jonswap"): 1, ("irregular", "pierson-moskowitz"): 2}
 
 
-def sea_parameters(scenario: Scenario, length):
+def sea_parameters(scenario, length):
     sea = scenario.sea
     if sea.kind == "calm":
         kind = 0
@@ -25,7 +23,7 @@ def sea_parameters(scenario: Scenario, length):
             "heading_deg": sea.heading_deg, "spreading_s": sea.spreading_s or 0.0}
 
 
-def sea_components(scenario: Scenario, length):
+def sea_components(scenario, length):
     """The sea the FMUs build, built here by the same code (for statistics and the reference model)."""
     from flapfoil.models.waves import RegularWave, SeaState, WaveComponents
 

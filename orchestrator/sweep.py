@@ -402,22 +402,30 @@ def run_sweep(path, workers=None, scheduler=None, progress=True, out_dir=None, o
 
 
 def _prebuild_fmus(cases):
-    # build once here, so the workers find them in the cache rather than building in parallel
-    from .fmu_cache import ensure_fmu
+    """Build every FMU the cases' systems need once here, so that the workers find them in the cache rather
+    than building them in parallel: each unit's FMU as its kind gets it for the run."""
+    from . import kinds
+    from .master import CoSimulation
+    from .scenario import check_against_hull
 
-    hulls = set()
+    done = set()
     for case in cases:
         try:
-            hulls.add(load_scenario(case["base"], case["sets"]).ship.hull)
-        except ScenarioError:
-            pass  # that case fails on its own, with its message
-    for hull in sorted(hulls):
-        try:
-            ensure_fmu("hull", (hull,))
-        except Exception:
-            pass  # likewise: a hull whose database does not load is that case's error
-    for unit in ("controller", "wing"):
-        ensure_fmu(unit)
+            scenario = load_scenario(case["base"], case["sets"])
+            sim = CoSimulation(scenario, check_against_hull(scenario))
+            units = list(sim.system.units.values())
+        except (ScenarioError, ValueError):
+            continue  # that case fails on its own, with its message
+        for unit in units:
+            kind = kinds.kind_of(unit)
+            key = (kind.name, scenario.ship.hull, scenario.ship.speed)
+            if kind.fmu_spec is None or key in done:
+                continue
+            done.add(key)
+            try:
+                kind.fmu(unit, sim, f"unit {unit.name!r}")
+            except Exception:
+                pass  # likewise: a unit whose FMU does not build is that case's error, reported with it
 
 
 def _execute(todo, cases_dir, workers, scheduler, progress):

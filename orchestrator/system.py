@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from . import kinds
 from .foreign import CONTROLLER_ROLES, controller_inputs
 from .kinds.hull import HULL_MOTIONS
-from .scenario import ScenarioError
+from .sections import ScenarioError
 
 #: the kind of a unit that is an FMU file the user brings (``fmu:`` without ``kind:``)
 FOREIGN = "fmu"
@@ -58,8 +58,7 @@ class Unit:
     parameters: dict = field(default_factory=dict)
     variables: dict = field(default_factory=dict)
     role: str | None = None  # what a foreign FMU stands in for (hull, wing, controller), if anything
-    wing: object = None  # the unit's own wing section (kind wing; a controller takes its wing's)
-    controller: object = None  # the unit's own controller section (kind controller)
+    section: object = None  # the unit's own section of its kind (None: the scenario's; see UnitKind.section_of)
     from_file: bool = False  # read from a system structure file: the scenario's sea overrides its values
 
     @property

@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
-from .scenario import ScenarioError
+from .sections import ScenarioError
 from .system import Connection, System, Unit
 
 OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"

@@ -91,7 +91,7 @@ def _graph(within):
 def test_the_import_graph_resolves_relative_imports():
     graph = _graph("flapfoil")
     assert "flapfoil.orchestrator.kinds" in graph["flapfoil.orchestrator.master"]
-    assert "flapfoil.orchestrator.scenario" in graph["flapfoil.orchestrator.kinds.wing"]
+    assert "flapfoil.orchestrator.sections" in graph["flapfoil.orchestrator.kinds.wing"]  # from ..sections
     assert "flapfoil.fmus.build" in graph["flapfoil.orchestrator.kinds.hull"]  # absolute imports too
 
 

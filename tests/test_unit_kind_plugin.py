@@ -85,6 +85,25 @@ def test_a_scenario_without_the_package_names_it_as_unknown():
     assert "unknown unit kind 'actuator_lag'; expected one of hull, wing, controller" in out.stderr
 
 
+def test_the_kind_s_section_is_a_scenario_section_and_a_unit_s(venv, tmp_path):
+    """The kind's own section (declared by the package, not by flapfoil) is checked like any other: a bad
+    value in the unit's names its key; the scenario's section is the default of the unit's."""
+    bad = flapfoil(venv, "scenario", "check", SCENARIO, "--set", "system.units.actuator.actuator_lag.time_constant=-1")
+    assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0
+    assert "key 'system.units.actuator.actuator_lag.time_constant' = -1" in bad.stderr
+    assert "greater than 0" in bad.stderr
+    text = SCENARIO.read_text().replace("actuator_lag: {time_constant: 0.2}", "parameters: {}")
+    scenario = tmp_path / "top_level.yaml"
+    scenario.write_text(text.replace("extends: ../../", f"extends: {EXAMPLE.parents[1]}/") +
+                        "actuator_lag: {time_constant: 0.35}\n")
+    out = subprocess.run([str(venv), "-c", "import sys; from flapfoil.orchestrator.scenario import load_scenario; "
+                          "from flapfoil.orchestrator.results import describe_system; "
+                          "from flapfoil.orchestrator.master import scenario_system; "
+                          "s = load_scenario(sys.argv[1]); print(describe_system(s, scenario_system(s)))",
+                          str(scenario)], capture_output=True, text=True, check=True)
+    assert "actuator (actuator lag, tau 0.35 s)" in out.stdout
+
+
 def test_the_kind_runs_between_controller_and_wing_as_its_equation_says(venv):
     out = subprocess.run([str(venv), "-c", CHECK, str(SCENARIO)], capture_output=True, text=True, check=True)
     got = json.loads(out.stdout.strip().splitlines()[-1])

@@ -7,7 +7,7 @@ system:
   units:
     hull: {kind: hull}
     controller: {kind: controller}
-    actuator: {kind: actuator_lag, parameters: {time_constant: 0.2}}
+    actuator: {kind: actuator_lag, actuator_lag: {time_constant: 0.2}}
     wing: {kind: wing}
   connections:
     - hull -> controller                      # heave, pitch and their rates

@@ -83,8 +83,22 @@ class UnitKind:
         return self.name
 
     # --- scenario ------------------------------------------------------------------
+    def section_of(self, unit, scenario):
+        """The section a unit of this kind runs with: its own, else the scenario's (None: the kind has none)."""
+        if self.section_key is None:
+            return None
+        return unit.section if unit.section is not None else getattr(scenario, self.section_key)
+
     def check_unit(self, unit_section):
         """Refuse a ``system.units`` entry of this kind that cannot run (raise ValueError saying why)."""
+
+    def check_scenario(self, scenario):
+        """Refuse a scenario this kind cannot take (raise ValueError saying why): called for every registered
+        kind on every scenario, whether or not its system has a unit of this kind."""
+
+    def check_against_ship(self, key, section, *, length, beam, draught, source):
+        """Refuse a unit's section that does not fit the ship (raise ScenarioError naming ``key``): the hull
+        database's length, beam and draught [m]."""
 
     # --- the FMU ---------------------------------------------------------------------
     def fmu(self, unit, sim, label):
@@ -116,6 +130,11 @@ class UnitKind:
     def describe(self, name, unit, scenario):
         """The unit in the summary's one-line ``system``."""
         return f"{name} ({self.name.replace('_', ' ')})"
+
+    def statistics(self, name, unit, scenario, columns):
+        """What a unit of this kind adds to the summary: {key: value} from the run's recorded columns after the
+        ramp ({variable: values}; the system's, with one foil; the unit's own, with several)."""
+        return {}
 
     def reference_foil(self, name, unit, scenario):
         """(this foil's section, [why the linear reference cannot model it]) for the frequency-domain
@@ -186,6 +205,13 @@ def registry(reload=False) -> dict:
                 elif kind.name != ep.name:
                     why = (f"unit kind {ep.name!r} ({_origin(ep)}) calls itself {kind.name!r}; expected the entry "
                            "point's name")
+                else:
+                    same_key = [r for r in found.values() if kind.section_key and r.kind.section_key ==
+                                kind.section_key and r.kind.section is not kind.section]
+                    if same_key:
+                        why = (f"unit kind {ep.name!r} ({_origin(ep)}) declares section {kind.section_key!r}, "
+                               f"which kind {same_key[0].kind.name!r} declares as another model; expected a "
+                               "section key of its own")
             if why is not None:
                 if ep.name in BUILT_IN:  # the project's own: nothing runs without it
                     raise UnknownKind(why)

@@ -6,7 +6,7 @@ import math
 
 from flapfoil.fmus.build import UNITS
 
-from ..scenario import ScenarioError
+from ..sections import ScenarioError
 from .controller import ControllerKind
 
 
@@ -24,13 +24,14 @@ class FoilController(ControllerKind):
     )
 
     def check_unit(self, unit_section):
+        super().check_unit(unit_section)
         law = unit_section.controller.law if unit_section.controller is not None else None
         if law == "state_feedback":
             raise ValueError("controller.law = 'state_feedback' is the bow wing's; a foil_controller takes anti_roll "
                              "or anti_roll_lqr")
 
     def parameters(self, unit, sim, system, interface, connections):
-        return foil_controller_parameters(sim, unit.controller, self.driven_wing(unit, system, connections))
+        return foil_controller_parameters(sim, unit.section, self.driven_wing(unit, system, connections))
 
 
 def foil_controller_parameters(sim, controller=None, wing=None):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from flapfoil.fmus.build import UNITS
 
-from ..scenario import ScenarioError
+from ..sections import ScenarioError
 from . import MODES, osp_port
 from .wing import WING_OPTION_CODES, Wing, wing_parameters
 
@@ -33,7 +33,10 @@ class VerticalFoil(Wing):
     )
 
     def parameters(self, unit, sim, system, interface, connections):
-        return vertical_foil_parameters(sim, unit.wing)
+        return vertical_foil_parameters(sim, unit.section)
+
+    def check_against_ship(self, key, section, *, length, beam, draught, source):
+        """A vertical foil is not the bow wing: its span may be its height, its place anywhere on the hull."""
 
     def where(self, w):
         return f"x {w.x_position:g} m, depth {w.depth:g} m, dihedral {w.dihedral_deg:g} deg"

@@ -9,17 +9,29 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Optional
+
+from pydantic import Field
 
 from flapfoil.fmus.build import UnitSpec
 from flapfoil.orchestrator.kinds import UnitKind
+from flapfoil.orchestrator.sections import Section
 
 __version__ = "0.1.0"
 
 HERE = Path(__file__).resolve().parent
 
 
+class ActuatorLagSection(Section):
+    """The kind's scenario section (``actuator_lag:``, at the top of a scenario or in a unit of this kind)."""
+
+    time_constant: Optional[float] = Field(default=None, gt=0, description="tau [s] (default: the scenario's "
+                                           "controller limits, theta_max / theta_rate_max)")
+
+
 class ActuatorLag(UnitKind):
     name = "actuator_lag"
+    section_key, section = "actuator_lag", ActuatorLagSection
     # the slave's path is absolute: flapfoil's builder embeds it (and flapfoil's fmu_support beside it)
     fmu_spec = UnitSpec("actuator_lag", str(HERE / "slave.py"), "ActuatorLag", (), True)
     inputs = ("theta_command",)
@@ -40,11 +52,16 @@ class ActuatorLag(UnitKind):
         return "an actuator lag"
 
     def parameters(self, unit, sim, system, interface, connections):
-        """The time constant from the unit's ``parameters`` (``time_constant``), else the scenario's
-        controller's rate limit as the actuator's: tau = theta_max / theta_rate_max."""
-        c = sim.scenario.controller
-        return {"time_constant": math.radians(c.theta_max_deg) / math.radians(c.theta_rate_max_deg)}
+        """The time constant of the unit's section, else the scenario's controller's rate limit as the
+        actuator's: tau = theta_max / theta_rate_max."""
+        return {"time_constant": self.time_constant(unit, sim.scenario)}
+
+    def time_constant(self, unit, scenario):
+        tau = self.section_of(unit, scenario).time_constant
+        if tau is None:
+            c = scenario.controller
+            tau = math.radians(c.theta_max_deg) / math.radians(c.theta_rate_max_deg)
+        return tau
 
     def describe(self, name, unit, scenario):
-        tau = unit.parameters.get("time_constant")
-        return f"{name} (actuator lag{f', tau {tau:g} s' if tau is not None else ''})"
+        return f"{name} (actuator lag, tau {self.time_constant(unit, scenario):g} s)"
