@@ -92,6 +92,8 @@ UNITS = {
     "prescribed_motion": UnitSpec("prescribed_motion", "prescribed_motion_slave.py", "PrescribedMotion",
                                   ("constants.py", "lift_curves.py", "dynamic_stall.py", "wing.py", "tank.py"),
                                   False),
+    "sensor": UnitSpec("sensor", "sensor_slave.py", "Sensor", ("sensors.py",), True),
+    "actuator": UnitSpec("actuator", "actuator_slave.py", "Actuator", ("actuators.py",), True),
 }
 #: data files the embedded models read, relative to models/
 DATA_FILES = {"lift_curves.py": ("data/airfoils/naca0012_ladson1988_Re6e6_80grit.csv",

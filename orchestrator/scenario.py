@@ -301,6 +301,15 @@ class _ScenarioMethods(_Section):
         digest, and a file rebuilt in place gives another."""
         content = self.model_dump(mode="json", exclude={"name": True, "description": True, "output": True,
                                                         "simulation": {"unit_timeout"}})
+        # a kind's section no unit of the system takes, left at its defaults, says nothing of the numbers (and
+        # leaves the digests of scenarios written before that kind existed as they were)
+        used = {kind.section_key for _, kind, _ in unit_sections(self)}
+        for key, (model, _) in KIND_SECTIONS.items():
+            if key not in used and content.get(key) == model().model_dump(mode="json"):
+                content.pop(key)
+            for unit in ((content.get("system") or {}).get("units") or {}).values():
+                if unit.get(key, False) is None:  # no section of its own: the scenario's, counted above
+                    unit.pop(key)
         for keys, path in scenario_files(content).items():
             _set_in(content, keys, {"file": Path(path).name, "sha256": members_digest(file_members(keys, path))})
         return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:12]

@@ -84,11 +84,38 @@ class System:
                       self.step, self.stop)
 
     def wing_of(self, controller, connections):
-        """The wing unit a controller drives (None if it drives none), from the checked connections."""
-        for c in connections:
-            if c.source == controller and kinds.role_of(self.units[c.target]).foil:
-                return c.target
+        """The wing unit a controller drives (None if it drives none), from the checked connections: directly,
+        or through units that are part of what drives the foil (an actuator between them)."""
+        seen, todo = {controller}, [controller]
+        while todo:
+            source = todo.pop(0)
+            for c in connections:
+                if c.source != source or c.target in seen:
+                    continue
+                role = kinds.role_of(self.units[c.target])
+                if role.foil:
+                    return c.target
+                if role.drives_foils:
+                    seen.add(c.target)
+                    todo.append(c.target)
         return None
+
+    def as_data(self) -> dict:
+        """The system as a scenario's ``system:`` section (units and explicit connections): the ship template
+        written out, to be changed (a sensor or an actuator inserted) and run as a scenario's own system."""
+        units = {}
+        for name, u in self.units.items():
+            if u.fmu is not None and u.kind == FOREIGN:
+                entry = {"fmu": str(u.fmu), "variables": dict(u.variables), "parameters": dict(u.parameters)}
+                if u.role:
+                    entry["role"] = u.role
+            else:
+                entry = {"kind": u.kind, "parameters": dict(u.parameters)}
+                key = kinds.kind_of(u).section_key
+                if u.section is not None and key:
+                    entry[key] = u.section.model_dump(mode="json")
+            units[name] = entry
+        return {"units": units, "connections": [str(c) for c in self.connections]}
 
 
 _ENDPOINT = r"([A-Za-z_][\w]*)(?:\.([A-Za-z_][\w.\[\]]*))?"

@@ -30,6 +30,8 @@ BUILT_IN = {
     "foil_controller": "flapfoil.orchestrator.kinds.foil_controller:FoilController",
     "prescribed_motion": "flapfoil.orchestrator.kinds.prescribed_motion:PrescribedMotion",
     "fmu": "flapfoil.orchestrator.kinds.foreign_fmu:ForeignFMU",
+    "sensor": "flapfoil.orchestrator.kinds.sensor:Sensor",
+    "actuator": "flapfoil.orchestrator.kinds.actuator:Actuator",
 }
 
 
