@@ -131,6 +131,51 @@ def test_the_vertical_foils_osp_and_ssp_exports_run_in_libcosim_like_the_jacobi_
         assert np.max(np.abs(result[f"{unit}.{name}"][:1199] - ours)) <= 1e-9 * np.abs(ours).max(), name
 
 
+def test_a_noisy_delayed_sensor_and_a_weaker_actuator_run_in_libcosim_like_the_jacobi_master(tmp_path):
+    """The controller bench's units exported with the ship.  The sensor's noise (its own seeded streams) is the
+    same sample for sample in libcosim as in the master; the runs agree once their one difference, the start,
+    has decayed: the master initialises the units in the step order, each from the outputs before it, and
+    libcosim passes values on only after every unit has left initialisation, so along the chain sensor ->
+    controller -> actuator -> wing the noise and bias at t = 0 reach the wing in the master's run and not in
+    libcosim's (docs/interoperability.md gives the figures)."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    from flapfoil.orchestrator.kinds.actuator import insert_actuator
+    from flapfoil.orchestrator.kinds.sensor import insert_sensor
+
+    log_output_level(CosimLogLevel.ERROR)
+    data = load_scenario(PAPER, SETS).model_dump(mode="json")
+    delay, bias = 2, 0.005
+    data = insert_sensor(data, {"noise_std": {"heave_velocity": 0.05}, "noise_correlation_time": {"heave_velocity": 2.0},
+                                "bias": {"pitch": bias}, "delay_steps": delay})
+    data = insert_actuator(data, {"theta_max_deg": 8.0, "time_constant": 0.1})
+    scenario = scenario_from_dict(data, "bench")
+    reference = jacobi_reference(scenario)
+    folder = export_osp(scenario, tmp_path / "osp")
+    models = ("Hull", "Wing", "PitchController", "Sensor", "Actuator")
+    assert {p.stem for p in folder.glob("*.fmu")} == set(models)
+    execution = CosimExecution.from_osp_config_file(str(folder))
+    fmus = {m: folder / f"{m}.fmu" for m in models}
+    signals = SIGNALS + [("hull", "Hull", "heave_velocity"), ("sensor", "Sensor", "measured_heave_velocity"),
+                         ("actuator", "Actuator", "limited")]
+    lib = run_in_libcosim(execution, fmus, signals, 60.0)
+
+    def noise(measured, true):  # the reading less the true value it was made from: Jacobi, one step more
+        return measured[delay + 1:] - true[:-delay - 1]
+
+    ours = noise(reference["measured_heave_velocity"].values, reference["heave_velocity"].values)
+    theirs = noise(lib["measured_heave_velocity"][1], lib["heave_velocity"][1])
+    assert np.std(ours) > 0.02
+    n = min(ours.size, theirs.size)  # both from t = 0, a sample a step
+    assert n >= 1190 and np.max(np.abs(theirs[:n] - ours[:n])) <= 1e-12
+    assert lib["limited"][1].max() == 1.0  # the actuator cut the command
+    late = {name: (t[t >= 50.0], v[t >= 50.0]) for name, (t, v) in lib.items() if name != "limited"}
+    for name, (t, values) in late.items():
+        mine = np.interp(t, reference.time.values, reference[name].values)
+        assert np.max(np.abs(values - mine)) <= 1e-7 * np.abs(reference[name].values).max(), name
+
+
 @pytest.mark.parametrize("scenario_path, models", [(PAPER, ("Hull", "Wing", "PitchController")),
                                                    (VERTICAL_FOIL, ("Hull", "VerticalFoil", "FoilController"))])
 def test_osp_model_descriptions_declare_typed_groups_with_matching_units(tmp_path, scenario_path, models):
@@ -187,7 +232,7 @@ def test_ssp_export_reads_back_and_runs(tmp_path):
     assert_same_series(run_in_libcosim(execution, fmus, SIGNALS, 60.0), jacobi_reference(scenario))
 
 
-@pytest.mark.parametrize("unit", ["hull", "wing", "controller", "prescribed_motion"])
+@pytest.mark.parametrize("unit", ["hull", "wing", "controller", "prescribed_motion", "sensor", "actuator"])
 def test_fmus_pass_fmpy_and_the_fmu_manipulation_toolbox_checker(unit):
     fmu = ensure_fmu(unit)[0]
     assert validate_fmu(str(fmu)) == []
@@ -300,7 +345,7 @@ def test_the_fmus_run_in_a_fresh_environment_with_only_numpy_and_fmpy(tmp_path):
     assert "flapfoil" not in freeze and "scipy" not in freeze
 
 
-@pytest.mark.parametrize("unit", ["hull", "wing", "controller", "prescribed_motion"])
+@pytest.mark.parametrize("unit", ["hull", "wing", "controller", "prescribed_motion", "sensor", "actuator"])
 def test_each_fmu_runs_from_its_start_values_with_every_input_left_at_zero(unit):
     """What other masters do (cofmupy sets an unconnected input to 0): nothing set, inputs 0, 10 s."""
     from fmpy.fmi2 import FMU2Slave
