@@ -244,7 +244,8 @@ def test_the_default_case_is_unchanged_to_the_printed_digits(default_case):
 def test_the_default_case_reports_how_far_to_trust_it(default_case, tmp_path, capsys):
     import json
 
-    from flapfoil.orchestrator.cli import _warn_near_surface, main
+    from flapfoil.orchestrator.cli import main
+    from flapfoil.orchestrator.console import near_surface_warning
 
     s = default_case
     assert s["statistics_windows"] == 179  # (10800 - 20) s in windows of 60 s
@@ -260,10 +261,9 @@ def test_the_default_case_reports_how_far_to_trust_it(default_case, tmp_path, ca
     for key in ("mean_thrust_ci95_N", "thrust_window_cv", "thrust_negative_fraction", "theta_limited_fraction",
                 "wing_submergence_min_m", "wing_near_surface_fraction"):
         assert key in shown
-    _warn_near_surface({**s, "wing_near_surface_fraction": 0.02})
-    assert "warning: the wing was within one mean chord (0.75 m)" in capsys.readouterr().out
-    _warn_near_surface({**s, "wing_near_surface_fraction": 0.005})
-    assert capsys.readouterr().out == ""
+    assert "warning: the wing was within one mean chord (0.75 m)" in near_surface_warning(
+        {**s, "wing_near_surface_fraction": 0.02})
+    assert near_surface_warning({**s, "wing_near_surface_fraction": 0.005}) is None
 
 
 def test_regular_wave_at_the_with_wing_heave_peak_gives_the_frequency_domain_reduction(tmp_path_factory,
