@@ -15,8 +15,6 @@ from pythonfmu import DefaultExperiment, Fmi2Slave
 
 from _flapfoil_embedded import constants, fmu_support, hull_time_domain, waves
 
-
-
 #: the external force input of each mode
 INPUTS = {"Heave": "external_heave_force", "Pitch": "external_pitch_moment", "Sway": "external_sway_force",
           "Roll": "external_roll_moment", "Yaw": "external_yaw_moment"}
@@ -48,8 +46,10 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         d = self.declare
         d("hull_data_set", "parameter", "hull whose fitted model is used (embedded data sets: see resources/hulls)",
           start=self._default_data_set(), kind="string")
-        d("speed", "parameter", "ship forward speed U (must be one the hull data set was fitted at)", "m/s",
-          constants.PAPER_SPEED, minimum=0.0)
+        d("speed", "parameter", "ship forward speed U (one the hull data set was fitted at, or hull_fit_file's)",
+          "m/s", constants.PAPER_SPEED, minimum=0.0)
+        d("hull_fit_file", "parameter", "a fit of the hull at its speed (JSON, flapfoil's cache of fits at any "
+          "speed) used in place of the embedded data set; empty: the embedded one", start="", kind="string")
         self.declare_sea()
         d("initial_heave", "parameter", "heave at t = 0 (free decay)", "m", 0.0)
         d("initial_pitch", "parameter", "pitch at t = 0 (free decay)", "rad", 0.0)
@@ -85,6 +85,7 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         d("rotation_centre_x", "output", "longitudinal position of the rotation centre from midship", "m", 0.0)
         self._hull = None
         self._lateral = False
+        self._fitted = None
 
     def _data_sets(self):
         folder = os.path.join(self.resources or "", "hulls")
@@ -98,12 +99,35 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         names = self._data_sets()
         return "paper_ship" if not names or "paper_ship" in names else names[0]
 
-    def _initialise(self):
-        path = os.path.join(self.resources, "hulls", f"{self.hull_data_set}.json")
+    def _fit_file(self):
+        """The payload of hull_fit_file (checked), or None where it is empty."""
+        path = str(self.hull_fit_file)
+        if not path:
+            return None
         if not os.path.isfile(path):
-            raise ValueError(f"hull_data_set = {self.hull_data_set!r}: expected one of {self._data_sets()}")
-        with open(path) as fh:
-            fits = hull_time_domain.load_fits(json.load(fh))
+            raise ValueError(f"hull_fit_file = {path!r}: file not found")
+        try:
+            with open(path) as fh:
+                payload = json.load(fh)
+        except (OSError, ValueError) as err:
+            raise ValueError(f"hull_fit_file = {path!r}: not a readable JSON file ({err})") from None
+        if not isinstance(payload, dict) or payload.get("format") != hull_time_domain.HULL_FIT_FORMAT:
+            raise ValueError(f"hull_fit_file = {path!r}: not a hull fit file; expected format {hull_time_domain.HULL_FIT_FORMAT!r}")
+        if payload.get("hull") != self.hull_data_set:
+            raise ValueError(f"hull_fit_file = {path!r}: a fit of hull {payload.get('hull')!r}; expected one of "
+                             f"hull_data_set = {self.hull_data_set!r}")
+        return payload
+
+    def _initialise(self):
+        self._fitted = self._fit_file()
+        if self._fitted is not None:
+            fits = hull_time_domain.load_fits(self._fitted["heave_pitch"])
+        else:
+            path = os.path.join(self.resources, "hulls", f"{self.hull_data_set}.json")
+            if not os.path.isfile(path):
+                raise ValueError(f"hull_data_set = {self.hull_data_set!r}: expected one of {self._data_sets()}")
+            with open(path) as fh:
+                fits = hull_time_domain.load_fits(json.load(fh))
         model = hull_time_domain.CumminsModel(hull_time_domain.select_fit(fits, float(self.speed)))
         sea = self.sea_components(waves)
         lateral = int(self.lateral_modes)
@@ -129,6 +153,11 @@ class Hull(fmu_support.SlaveSupport, Fmi2Slave):
         self._publish()
 
     def _lateral_fit(self):
+        if self._fitted is not None:
+            if not self._fitted.get("lateral"):
+                raise ValueError(f"hull_fit_file = {self.hull_fit_file!r}: no lateral data set (sway, roll, yaw): "
+                                 "head seas and lateral_modes = 0 only")
+            return hull_time_domain.select_fit(hull_time_domain.load_fits(self._fitted["lateral"]), float(self.speed))
         path = os.path.join(self.resources, "hulls_lateral", f"{self.hull_data_set}.json")
         if not os.path.isfile(path):
             raise ValueError(f"hull_data_set = {self.hull_data_set!r}: no lateral data set (sway, roll, yaw) in this "

@@ -198,6 +198,11 @@ def course_keeping(model: CumminsModel, sway_period=0.0, yaw_period=0.0, damping
     return damping, stiffness
 
 
+#: the format of a fit file at one speed (the Hull FMU's hull_fit_file; orchestrator/fmu_cache.py writes it):
+#: {"format", "hull", "speed_m_s", "heave_pitch": a :func:`load_fits` payload, "lateral": one or absent}
+HULL_FIT_FORMAT = "flapfoil-hull-fit-at-speed-1"
+
+
 def load_fits(payload: dict):
     """{speed [m/s]: fit dict} from the JSON payload of :func:`radiation_fit.save_fits`."""
     return {float(f["speed_m_s"]): f for f in payload["fits"]}

@@ -32,13 +32,35 @@ Forward-speed treatments (``treatment``)
     frequency (the incident wave keeps its true wavenumber), with the pitch
     diffraction moment corrected by -U F3_D / (i w_e) (e^{+iwt}).
 docs/hull_pipeline.md compares both with Journee's Wigley III experiments.
+
+Any speed between the stored ones
+---------------------------------
+:meth:`HydrodynamicDatabase.at_speed` gives the coefficients at any speed from
+the lowest stored speed to the highest, not only the stored ones:
+
+* strip treatment: the closed form above on zero-speed coefficients.  The
+  zero-speed radiation is needed at the new encounter frequencies; every
+  stored speed holds it at its own encounter frequencies (its strip terms
+  removed exactly: they depend on A33', B33' alone, which carry none), so
+  all speeds together sample A'(w_e), B'(w_e) densely from the lowest wave
+  frequency to the highest speed's highest encounter frequency, and a cubic
+  spline through those samples gives it anywhere in between.  The
+  excitation is exact (zero-speed diffraction at the absolute frequency,
+  the pitch speed term in closed form).
+* Capytaine treatment (or any database of several solved speeds): each
+  coefficient at a fixed absolute frequency is interpolated in speed
+  between the solved speeds (a cubic spline in U; the encounter frequency
+  is exact).
+
+:func:`speed_interpolation_error` measures either against a solved speed
+left out (docs/hull_pipeline.md, "Any speed").
 """
 
 from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -289,6 +311,8 @@ class HydrodynamicDatabase:
 
     dataset: xr.Dataset
     source: str = ""
+    #: coefficients derived at speeds that are not stored, by speed [m/s] (each derived once)
+    _derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     REQUIRED = ("added_mass", "radiation_damping", "excitation_force", "inertia_matrix", "hydrostatic_stiffness")
 
@@ -334,17 +358,77 @@ class HydrodynamicDatabase:
     def rotation_centre(self):
         return float(self.dataset.attrs.get("rotation_centre_x_m", 0.0)), float(self.dataset.attrs.get("rotation_centre_z_m", 0.0))
 
-    def _speed_index(self, speed):
+    @property
+    def treatment(self):
+        """The forward-speed treatment the database was built with ("strip", "capytaine"; "" if unknown)."""
+        return str(self.dataset.attrs.get("forward_speed_treatment", ""))
+
+    @property
+    def speed_range(self):
+        """(lowest, highest) forward speed [m/s] :meth:`at_speed` gives: those of the stored speeds."""
+        speeds = self.speeds
+        return float(speeds[0]), float(speeds[-1])
+
+    def _stored_index(self, speed):
         speeds = self.speeds
         i = int(np.argmin(np.abs(speeds - speed)))
-        if abs(speeds[i] - speed) > 1e-6 * max(1.0, abs(speed)):
-            raise ValueError(f"speed = {speed:.4g} m/s: not in the hydrodynamic database {self.source or self.hull_name!r}; "
-                             f"expected one of {', '.join(f'{u:.4g}' for u in speeds)} m/s")
-        return i
+        return i if abs(speeds[i] - speed) <= 1e-6 * max(1.0, abs(speed)) else None
+
+    def stored_speed(self, speed):
+        """The stored speed [m/s] within 1e-6 (relative, 1e-6 m/s below 1 m/s) of ``speed``, or None."""
+        i = self._stored_index(speed)
+        return None if i is None else float(self.speeds[i])
+
+    def check_speed(self, speed, name="speed"):
+        """Raise ValueError unless :meth:`at_speed` gives ``speed`` [m/s]; the message names the value as ``name``
+        and says the range, in kn and m/s."""
+        from .constants import KNOT
+
+        speed = float(speed)
+        if self.stored_speed(speed) is not None:
+            return
+        lo, hi = self.speed_range
+        what = f"{name} = {speed / KNOT:.4g} kn ({speed:.4g} m/s)"
+        where = f"the hydrodynamic database {self.source or self.hull_name!r}"
+        if lo == hi:
+            raise ValueError(f"{what}: {where} holds one speed and nothing to derive another from; expected "
+                             f"{lo / KNOT:.4g} kn ({lo:.4g} m/s)")
+        if not (math.isfinite(speed) and lo <= speed <= hi):
+            raise ValueError(f"{what}: outside the speeds of {where}; expected {lo / KNOT:.4g} to {hi / KNOT:.4g} kn "
+                             f"({lo:.4g} to {hi:.4g} m/s)")
+
+    def resolve_speed(self, speed, name="speed", tolerance=1e-3):
+        """The speed [m/s] to run at: the stored speed within ``tolerance`` [m/s] of ``speed`` (its solved
+        coefficients, and the fit the Hull FMU embeds), else ``speed`` itself where :meth:`at_speed` gives it
+        (ValueError otherwise, as :meth:`check_speed`)."""
+        speeds = self.speeds
+        i = int(np.argmin(np.abs(speeds - speed)))
+        if abs(speeds[i] - speed) <= tolerance:
+            return float(speeds[i])
+        self.check_speed(speed, name)
+        return float(speed)
 
     def at_speed(self, speed) -> xr.Dataset:
-        """The dataset at one stored forward speed [m/s] (selected by value, not position)."""
-        return self.dataset.isel(forward_speed=self._speed_index(speed))
+        """The dataset at one forward speed [m/s]: a stored speed's own data (selected by value, not position),
+        or, for any other speed in :attr:`speed_range`, coefficients derived from the stored ones (the strip
+        treatment's closed form, or interpolation in speed: the module docstring)."""
+        i = self._stored_index(speed)
+        if i is not None:
+            return self.dataset.isel(forward_speed=i)
+        self.check_speed(speed)
+        key = float(speed)
+        if key not in self._derived:
+            derive = _strip_theory_at_speed if self.treatment == "strip" else _interpolated_in_speed
+            self._derived[key] = derive(self.dataset, key)
+        return self._derived[key]
+
+    def without_speeds(self, speeds) -> "HydrodynamicDatabase":
+        """This database less the stored speeds [m/s] given (to measure what derives them from the others)."""
+        drop = [self.stored_speed(u) for u in speeds]
+        missing = [u for u, d in zip(speeds, drop) if d is None]
+        if missing:
+            raise ValueError(f"speeds {missing} m/s: not stored in {self.source or self.hull_name!r}")
+        return HydrodynamicDatabase(self.dataset.drop_sel(forward_speed=drop), self.source)
 
     def mass_matrix(self):
         return self.dataset.inertia_matrix.values.astype(float)
@@ -353,7 +437,7 @@ class HydrodynamicDatabase:
         return self.dataset.hydrostatic_stiffness.values.astype(float)
 
     def radiation(self, speed):
-        """(omega_e, A, B) at a stored speed: arrays (n_omega,), (n_omega, 2, 2) x2, sorted by omega."""
+        """(omega_e, A, B) at a speed (:meth:`at_speed`): arrays (n_omega,), (n_omega, 2, 2) x2, sorted by omega."""
         ds = self.at_speed(speed)
         return (ds.encounter_omega.values.astype(float), ds.added_mass.values.astype(float),
                 ds.radiation_damping.values.astype(float))
@@ -366,6 +450,148 @@ class HydrodynamicDatabase:
         ds = self.at_speed(speed)
         f = ds[component].sel(wave_direction=HEAD_SEAS, method="nearest").values
         return np.conj(f)
+
+
+def _strip_speed_terms(added_mass, damping, omega_e, speed):
+    """(dA, dB): what :func:`strip_theory_speed_correction` adds at ``speed``.  They depend on A33', B33' alone,
+    which the correction leaves as they are, so they follow from corrected coefficients as well."""
+    a, b = strip_theory_speed_correction(added_mass, damping, omega_e, speed)
+    return a - added_mass, b - damping
+
+
+def zero_speed_radiation_samples(ds: xr.Dataset):
+    """(w_e, A', B') of a strip-treatment dataset: the zero-speed radiation every stored speed was solved
+    at (its encounter frequencies, its speed terms removed), all speeds together, sorted by w_e, one sample
+    per frequency (w_e (n,), A', B' (n, 2, 2))."""
+    we_all, a_all, b_all = [], [], []
+    for i, U in enumerate(ds.forward_speed.values.astype(float)):
+        at = ds.isel(forward_speed=i)
+        we = at.encounter_omega.values.astype(float)
+        a = _values(at.added_mass, RADIATION_DIMS).astype(float)
+        b = _values(at.radiation_damping, RADIATION_DIMS).astype(float)
+        if U:
+            da, db = _strip_speed_terms(a, b, we, U)
+            a, b = a - da, b - db
+        we_all.append(we)
+        a_all.append(a)
+        b_all.append(b)
+    we, a, b = np.concatenate(we_all), np.concatenate(a_all), np.concatenate(b_all)
+    order = np.argsort(we, kind="stable")
+    we, a, b = we[order], a[order], b[order]
+    # the same frequency solved twice (two speeds meeting one encounter frequency) would make no interval
+    keep = np.r_[True, np.diff(we) > 1e-9 * we[1:]]
+    return we[keep], a[keep], b[keep]
+
+
+def _cubic(x, y, at):
+    """y(x) (samples along axis 0) at ``at`` (one or more points: along axis 0 of the result) by a not-a-knot
+    cubic spline; linear through two samples."""
+    at = np.atleast_1d(np.asarray(at, dtype=float))
+    if len(x) < 3:
+        return np.stack([np.interp(at, x, col) for col in y.reshape(len(x), -1).T], axis=-1).reshape(
+            (np.size(at),) + y.shape[1:])
+    from scipy.interpolate import CubicSpline
+
+    return CubicSpline(x, y, axis=0)(at)
+
+
+RADIATION_DIMS = ("omega", "influenced_dof", "radiating_dof")
+FORCE_DIMS = ("omega", "wave_direction", "influenced_dof")
+
+
+def _values(da, dims):
+    """A DataArray's values with its dimensions in the order ``dims`` (any others first)."""
+    return da.transpose(..., *dims).values
+
+
+def _with_coefficients(ds, speed, omega_e, values):
+    """The dataset of one speed, laid out as a stored speed's (``ds.isel(forward_speed=0)``), with ``values``
+    {name: array over RADIATION_DIMS or FORCE_DIMS} in place of the stored ones."""
+    out = ds.isel(forward_speed=0).copy()
+    for name, data in values.items():
+        dims = RADIATION_DIMS if name in ("added_mass", "radiation_damping") else FORCE_DIMS
+        out[name] = xr.DataArray(data, dims=dims, coords={d: out[d] for d in dims},
+                                 attrs=out[name].attrs).transpose(*out[name].dims)
+    return out.assign_coords(forward_speed=float(speed), encounter_omega=("omega", omega_e))
+
+
+def _wavenumber(ds):
+    return ds.omega.values.astype(float) ** 2 / float(ds.attrs.get("g", GRAVITY))
+
+
+def _strip_theory_at_speed(ds: xr.Dataset, speed):
+    """The strip treatment's coefficients at ``speed`` [m/s] from a strip-treatment dataset's other speeds
+    (module docstring): the zero-speed radiation at the new encounter frequencies by a cubic spline through
+    every stored speed's, then the closed form; the excitation in closed form."""
+    for name in ("diffraction_force", "Froude_Krylov_force"):
+        if name not in ds:
+            raise ValueError(f"hydrodynamic database: no {name}; the strip treatment at a speed it does not store "
+                             "needs the zero-speed diffraction and Froude-Krylov forces")
+    omega_e = ds.omega.values.astype(float) + _wavenumber(ds) * speed
+    we0, a0, b0 = zero_speed_radiation_samples(ds)
+    a, b = strip_theory_speed_correction(_cubic(we0, a0, omega_e), _cubic(we0, b0, omega_e), omega_e, speed)
+    # the diffraction without its speed term, from the lowest stored speed (exact: it is closed form too)
+    low = ds.isel(forward_speed=0)
+    U0 = float(low.forward_speed)
+    fd0 = _values(low.diffraction_force, FORCE_DIMS).astype(complex)  # Capytaine's e^{-iwt}
+    fd0[..., 1] -= U0 * fd0[..., 0] / (1j * low.encounter_omega.values.astype(float)[:, None])
+    fd = fd0.copy()
+    fd[..., 1] += speed * fd0[..., 0] / (1j * omega_e[:, None])
+    fk = _values(low.Froude_Krylov_force, FORCE_DIMS).astype(complex)
+    return _with_coefficients(ds, speed, omega_e, {"added_mass": a, "radiation_damping": b,
+                                                   "Froude_Krylov_force": fk, "diffraction_force": fd,
+                                                   "excitation_force": fk + fd})
+
+
+def _interpolated_in_speed(ds: xr.Dataset, speed):
+    """Every coefficient at ``speed`` [m/s] by a cubic spline in speed at each absolute wave frequency through
+    the stored speeds (the Capytaine treatment, whose speed dependence has no closed form)."""
+    speeds = ds.forward_speed.values.astype(float)
+    omega_e = ds.omega.values.astype(float) + _wavenumber(ds) * speed
+    values = {}
+    for name in ("added_mass", "radiation_damping", "Froude_Krylov_force", "diffraction_force", "excitation_force"):
+        if name in ds:  # a database may hold the excitation alone (WAMIT's)
+            dims = RADIATION_DIMS if name in ("added_mass", "radiation_damping") else FORCE_DIMS
+            values[name] = _cubic(speeds, ds[name].transpose("forward_speed", *dims).values, speed)[0]
+    if "Froude_Krylov_force" in values and "diffraction_force" in values:  # the sum of its interpolated parts
+        values["excitation_force"] = values["Froude_Krylov_force"] + values["diffraction_force"]
+    return _with_coefficients(ds, speed, omega_e, values)
+
+
+def speed_interpolation_error(db: HydrodynamicDatabase, speed, omega=None, band_max=None):
+    """How well a stored speed [m/s] is derived from the database's other speeds: that speed left out, its
+    coefficients and RAOs derived as for any speed not stored (:meth:`HydrodynamicDatabase.at_speed`) and
+    compared with the solved ones.  Errors are peak-normalised: max |derived - solved| / max |solved| over the
+    stored wave frequencies (the RAOs: over ``omega``, default the stored ones), per entry (radiation: (2, 2)
+    nested lists for Heave, Pitch) or per mode (excitation, RAOs: [heave, pitch]).  ``band_max`` [rad/s]: the
+    radiation errors also over the encounter frequencies up to it alone (``*_in_band``: the radiation fit's
+    band)."""
+    from .seakeeping import response_amplitude_operators
+
+    solved_speed = db.stored_speed(speed)
+    if solved_speed is None:
+        raise ValueError(f"speed = {speed:.4g} m/s: not stored in {db.source or db.hull_name!r}; expected one of "
+                         f"{', '.join(f'{u:.4g}' for u in db.speeds)} m/s")
+    rest = db.without_speeds([solved_speed])
+    _, a_s, b_s = db.radiation(solved_speed)
+    _, a_d, b_d = rest.radiation(solved_speed)
+
+    def rel(derived, solved, axis=0):
+        return (np.max(np.abs(derived - solved), axis=axis) / np.maximum(np.max(np.abs(solved), axis=axis), 1e-300))
+
+    w = db.omega if omega is None else np.asarray(omega, dtype=float)
+    rao_s = response_amplitude_operators(db, solved_speed, w)
+    rao_d = response_amplitude_operators(rest, solved_speed, w)
+    lo, hi = rest.speed_range
+    out = {"speed_m_s": solved_speed, "treatment": db.treatment, "from_speeds_m_s": [lo, hi],
+           "added_mass": rel(a_d, a_s).tolist(), "radiation_damping": rel(b_d, b_s).tolist(),
+           "excitation": rel(rest.excitation(solved_speed), db.excitation(solved_speed)).tolist(),
+           "rao": [float(rel(rao_d[m].values, rao_s[m].values)) for m in ("heave", "pitch")]}
+    if band_max is not None:
+        band = db.radiation(solved_speed)[0] <= band_max
+        out.update(band_max_rad_s=float(band_max), added_mass_in_band=rel(a_d[band], a_s[band]).tolist(),
+                   radiation_damping_in_band=rel(b_d[band], b_s[band]).tolist())
+    return out
 
 
 def read_capytaine_netcdf(path) -> HydrodynamicDatabase:

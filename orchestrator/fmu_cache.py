@@ -7,6 +7,12 @@ hash, so a stale FMU is never used.  Each FMU is extracted once, beside it.
 Builds are atomic (a folder renamed into place), so parallel workers that
 race for the same FMU never see half of one.
 
+The Hull FMU embeds the radiation fits of its database's stored speeds.  A scenario at another speed
+(any speed between the stored ones, :meth:`~flapfoil.models.hydrodynamic_database.HydrodynamicDatabase.at_speed`)
+has its fit made on first use and kept as JSON under ``hull_fits/``, keyed likewise by the content hash of
+what it is made from (the database, the lateral database when it is included, the speed, the code of
+``models/``); the Hull FMU reads it from its ``hull_fit_file`` parameter (:func:`ensure_hull_fit`).
+
 Non-ASCII paths: a pythonfmu FMU finds its Python code from the resources
 URI the master passes (``file:///.../resources``, percent-encoded), and
 pythonfmu's C++ does not decode a non-ASCII character back: the slave's
@@ -19,13 +25,15 @@ when the cache path is, else under an ASCII temporary folder
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
 import tempfile
 import zipfile
 from pathlib import Path
 
-from flapfoil.fmus.build import UNITS, build_fmu, hull_database, lateral_database_path, source_hash
+from flapfoil.fmus.build import MODELS_DIR, UNITS, build_fmu, hull_database, lateral_database_path, source_hash
+from flapfoil.models.hull_time_domain import HULL_FIT_FORMAT
 
 
 def cache_dir() -> Path:
@@ -124,3 +132,116 @@ def ensure_fmu(unit, hulls=("paper_ship",), root=None, spec=None):
         _atomic_folder(folder, lambda tmp: build_fmu(unit, tmp, hulls=tuple(hulls), spec=spec))
     unzipped = extraction_root(folder.parent) / key / "unzipped" if not fmi_safe(folder) else folder / "unzipped"
     return fmu, _extract(fmu, unzipped)
+
+
+def _hull_fit_key(name, database, lateral, speed, models_dir=MODELS_DIR):
+    """The content hash of a fit at one speed: what it is made from, read byte for byte."""
+    h = hashlib.sha256()
+    h.update(f"{HULL_FIT_FORMAT}\n{name}\n{float(speed)!r}\n".encode())
+    h.update(Path(database).read_bytes())
+    if lateral is not None:
+        h.update(b"lateral\n")
+        h.update(Path(lateral).read_bytes())
+    # the code that derives the coefficients and fits them (models/ as a whole: it is small, and a fit made by
+    # other code is stale whichever module changed)
+    for path in sorted(Path(models_dir).glob("*.py")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _write_atomically(path: Path, text: str):
+    """Write ``text`` through a temporary file beside ``path``, synced, then renamed into place: parallel runs
+    that race for the same fit never read half of one.  (lifecycle's _atomic_write does the same for results;
+    lifecycle imports the scenario, which imports the unit kinds, which import this module.)"""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        mask = os.umask(0o022)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
+        os.replace(tmp, path)
+    except OSError as err:
+        raise OSError(err.errno, f"hull fit {str(path)!r}: not written ({err.strerror or err})") from None
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+class _Lock:
+    """An exclusive lock on a file beside the fit while it is made (POSIX), so that parallel workers that
+    need the same fit make it once; where there is no fcntl, none (each may make it: the rename keeps it whole)."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def __enter__(self):
+        try:
+            import fcntl
+        except ImportError:
+            self.fh = None
+            return self
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.fh = open(self.path, "a")
+        fcntl.flock(self.fh, fcntl.LOCK_EX)
+        return self
+
+    def __exit__(self, *exc):
+        if self.fh is not None:
+            import fcntl
+
+            fcntl.flock(self.fh, fcntl.LOCK_UN)
+            self.fh.close()
+
+
+def hull_fit_payload(hull, speed, lateral=False, db=None):
+    """The fit file's content (a dict) for ``hull`` at ``speed`` [m/s]: the heave-pitch radiation fit of the
+    database's coefficients at that speed (derived from the stored speeds where it is not one of them) in the
+    layout of the FMU's embedded data sets, and with ``lateral`` the sway-roll-yaw data set at that speed."""
+    from flapfoil.models.hydrodynamic_database import load_database
+    from flapfoil.models.radiation_fit import FIT_FORMAT, fit_hull
+
+    name, path = hull_database(hull)
+    db = load_database(path) if db is None else db
+    db.check_speed(speed)
+    fit = fit_hull(db, float(speed))
+    payload = {"format": HULL_FIT_FORMAT, "hull": name, "speed_m_s": float(speed),
+               "derived_from": {"treatment": db.treatment, "stored_speeds_m_s": db.speeds.tolist(),
+                                "stored": db.stored_speed(speed) is not None},
+               "heave_pitch": {"format": FIT_FORMAT, "hull": fit.hull, "fits": [fit.to_dict()]}}
+    if lateral:
+        from flapfoil.models.lateral_hydrodynamics import load_lateral_database
+        from flapfoil.models.lateral_seakeeping import lateral_hull_data_set
+
+        lateral_path = lateral_database_path(name)
+        if lateral_path is None:
+            raise ValueError(f"hull {hull!r}: no lateral database (sway, roll, yaw); expected head seas and "
+                             "ship.lateral false")
+        payload["lateral"] = lateral_hull_data_set(load_lateral_database(lateral_path), [float(speed)])
+    return payload
+
+
+def ensure_hull_fit(hull, speed, lateral=False, root=None, db=None) -> Path:
+    """The fit file of ``hull`` (a built-in hull's name or a database file) at ``speed`` [m/s], made on first
+    use and cached under ``root`` (the FMU cache) by the content hash of what it is made from.  ``lateral``:
+    with the sway-roll-yaw data set (the hull's lateral database; refused where it has none).  ``db``: the
+    database already loaded (it must be the file's content)."""
+    name, path = hull_database(hull)
+    lateral_path = None
+    if lateral:
+        lateral_path = lateral_database_path(name)
+        if lateral_path is None:
+            raise ValueError(f"hull {hull!r}: no lateral database (sway, roll, yaw); expected head seas and "
+                             "ship.lateral false")
+    key = _hull_fit_key(name, path, lateral_path, speed)
+    target = Path(root or cache_dir()) / "hull_fits" / f"{name}-{key}.json"
+    if target.is_file():
+        return target
+    with _Lock(target.with_suffix(".lock")):
+        if not target.is_file():  # another process may have made it while this one waited
+            _write_atomically(target, json.dumps(hull_fit_payload(hull, speed, lateral, db)))
+    return target

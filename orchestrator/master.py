@@ -292,7 +292,10 @@ class CoSimulation:
         self.db = db
         self.cache_root = cache_root
         self.length = float(db.dataset.attrs.get("length_m", 50.0))
-        self.speed = float(db.speeds[np.argmin(np.abs(db.speeds - scenario.ship.speed))])
+        try:  # a stored speed within 1e-3 m/s, or any speed between the stored ones
+            self.speed = db.resolve_speed(scenario.ship.speed, "key 'ship.speed_kn'")
+        except ValueError as err:
+            raise ScenarioError(f"{source}: {err}") from None
         self.x_r, self.z_r = db.rotation_centre
         self._system = system
         self.source = source  # where the scenario came from, for error messages

@@ -43,7 +43,17 @@ class Hull(UnitKind):
         return (sim.scenario.ship.hull,)
 
     def parameters(self, unit, sim, system, interface, connections):
-        return hull_parameters(sim)
+        params = hull_parameters(sim)
+        if sim.db.stored_speed(sim.speed) is None:
+            # a speed between the database's: its fit, made once and cached, read by the FMU from a file
+            from ..fmu_cache import ensure_hull_fit
+
+            given = {**params, **unit.parameters}  # a system file's values over the scenario's
+            lateral = (int(given.get("lateral_modes", 0)) == 1 or float(given["heading_deg"]) != 180.0
+                       or float(given["spreading_s"] or 0.0) > 0.0)
+            params["hull_fit_file"] = str(ensure_hull_fit(sim.scenario.ship.hull, sim.speed, lateral,
+                                                          sim.cache_root, sim.db))
+        return params
 
     def recorded_outputs(self, unit, sim, interface):
         recorded = self.recorded
