@@ -52,7 +52,7 @@ the lowest stored speed to the highest, not only the stored ones:
   between the solved speeds (a cubic spline in U; the encounter frequency
   is exact).
 
-:func:`speed_interpolation_error` measures either against a solved speed
+:func:`~.radiation_fit.speed_interpolation_error` measures either against a solved speed
 left out (docs/hull_pipeline.md, "Any speed").
 """
 
@@ -335,6 +335,11 @@ class HydrodynamicDatabase:
             for name in list(ds.data_vars):
                 if "omega" in ds[name].dims:
                     ds[name] = ds[name].expand_dims(forward_speed=speed)
+        if "encounter_omega" in ds.coords and "wave_direction" in ds.encounter_omega.dims:
+            # Capytaine's forward-speed results carry it per wave direction (one here: head seas), which left
+            # radiation() an array (1, n_omega) that the RAOs and the fit could not take
+            ds = ds.assign_coords(encounter_omega=ds.encounter_omega.sel(wave_direction=HEAD_SEAS, method="nearest",
+                                                                         drop=True))
         if "encounter_omega" not in ds.coords:
             U = ds.forward_speed.values[:, None]
             ds = ds.assign_coords(encounter_omega=(("forward_speed", "omega"),
@@ -556,42 +561,6 @@ def _interpolated_in_speed(ds: xr.Dataset, speed):
     if "Froude_Krylov_force" in values and "diffraction_force" in values:  # the sum of its interpolated parts
         values["excitation_force"] = values["Froude_Krylov_force"] + values["diffraction_force"]
     return _with_coefficients(ds, speed, omega_e, values)
-
-
-def speed_interpolation_error(db: HydrodynamicDatabase, speed, omega=None, band_max=None):
-    """How well a stored speed [m/s] is derived from the database's other speeds: that speed left out, its
-    coefficients and RAOs derived as for any speed not stored (:meth:`HydrodynamicDatabase.at_speed`) and
-    compared with the solved ones.  Errors are peak-normalised: max |derived - solved| / max |solved| over the
-    stored wave frequencies (the RAOs: over ``omega``, default the stored ones), per entry (radiation: (2, 2)
-    nested lists for Heave, Pitch) or per mode (excitation, RAOs: [heave, pitch]).  ``band_max`` [rad/s]: the
-    radiation errors also over the encounter frequencies up to it alone (``*_in_band``: the radiation fit's
-    band)."""
-    from .seakeeping import response_amplitude_operators
-
-    solved_speed = db.stored_speed(speed)
-    if solved_speed is None:
-        raise ValueError(f"speed = {speed:.4g} m/s: not stored in {db.source or db.hull_name!r}; expected one of "
-                         f"{', '.join(f'{u:.4g}' for u in db.speeds)} m/s")
-    rest = db.without_speeds([solved_speed])
-    _, a_s, b_s = db.radiation(solved_speed)
-    _, a_d, b_d = rest.radiation(solved_speed)
-
-    def rel(derived, solved, axis=0):
-        return (np.max(np.abs(derived - solved), axis=axis) / np.maximum(np.max(np.abs(solved), axis=axis), 1e-300))
-
-    w = db.omega if omega is None else np.asarray(omega, dtype=float)
-    rao_s = response_amplitude_operators(db, solved_speed, w)
-    rao_d = response_amplitude_operators(rest, solved_speed, w)
-    lo, hi = rest.speed_range
-    out = {"speed_m_s": solved_speed, "treatment": db.treatment, "from_speeds_m_s": [lo, hi],
-           "added_mass": rel(a_d, a_s).tolist(), "radiation_damping": rel(b_d, b_s).tolist(),
-           "excitation": rel(rest.excitation(solved_speed), db.excitation(solved_speed)).tolist(),
-           "rao": [float(rel(rao_d[m].values, rao_s[m].values)) for m in ("heave", "pitch")]}
-    if band_max is not None:
-        band = db.radiation(solved_speed)[0] <= band_max
-        out.update(band_max_rad_s=float(band_max), added_mass_in_band=rel(a_d[band], a_s[band]).tolist(),
-                   radiation_damping_in_band=rel(b_d[band], b_s[band]).tolist())
-    return out
 
 
 def read_capytaine_netcdf(path) -> HydrodynamicDatabase:

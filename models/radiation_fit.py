@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from .hydrodynamic_database import HydrodynamicDatabase
+from .seakeeping import response_amplitude_operators
 
 DOFS = ("Heave", "Pitch")
 FIT_FORMAT = "flapfoil-hull-fit-1"
@@ -368,6 +369,43 @@ def fit_report(hf: HullFit, omega_e, A, B, tolerance, report_entries):
         "passive_over_band": bool(min_eig.min() >= -1e-9 * np.abs(K).max()),
         "entries": report_entries,
     }
+
+
+def speed_interpolation_error(db: HydrodynamicDatabase, speed, omega=None, band_max=None):
+    """How well a stored speed [m/s] is derived from the database's other speeds: that speed left out, its
+    coefficients and RAOs derived as for any speed not stored (:meth:`HydrodynamicDatabase.at_speed`) and
+    compared with the solved ones.  Errors are peak-normalised: max |derived - solved| / max |solved| over the
+    stored wave frequencies (the RAOs: over ``omega``, default the stored ones), per entry (radiation: (2, 2)
+    nested lists for Heave, Pitch) or per mode (excitation, RAOs: [heave, pitch]).  ``band_max`` [rad/s]: the
+    radiation errors also over the encounter frequencies up to it alone (``*_in_band``; default the fit's band,
+    BAND_MAX_NONDIMENSIONAL sqrt(g/L))."""
+    solved_speed = db.stored_speed(speed)
+    if solved_speed is None:
+        raise ValueError(f"speed = {speed:.4g} m/s: not stored in {db.source or db.hull_name!r}; expected one of "
+                         f"{', '.join(f'{u:.4g}' for u in db.speeds)} m/s")
+    rest = db.without_speeds([solved_speed])
+    _, a_s, b_s = db.radiation(solved_speed)
+    _, a_d, b_d = rest.radiation(solved_speed)
+
+    def rel(derived, solved, axis=0):
+        return (np.max(np.abs(derived - solved), axis=axis) / np.maximum(np.max(np.abs(solved), axis=axis), 1e-300))
+
+    w = db.omega if omega is None else np.asarray(omega, dtype=float)
+    rao_s = response_amplitude_operators(db, solved_speed, w)
+    rao_d = response_amplitude_operators(rest, solved_speed, w)
+    lo, hi = rest.speed_range
+    out = {"speed_m_s": solved_speed, "treatment": db.treatment, "from_speeds_m_s": [lo, hi],
+           "added_mass": rel(a_d, a_s).tolist(), "radiation_damping": rel(b_d, b_s).tolist(),
+           "excitation": rel(rest.excitation(solved_speed), db.excitation(solved_speed)).tolist(),
+           "rao": [float(rel(rao_d[m].values, rao_s[m].values)) for m in ("heave", "pitch")]}
+    length = float(db.dataset.attrs.get("length_m", 0.0))
+    if band_max is None and length > 0:
+        band_max = BAND_MAX_NONDIMENSIONAL * math.sqrt(9.81 / length)
+    if band_max is not None:
+        band = db.radiation(solved_speed)[0] <= band_max
+        out.update(band_max_rad_s=float(band_max), added_mass_in_band=rel(a_d[band], a_s[band]).tolist(),
+                   radiation_damping_in_band=rel(b_d[band], b_s[band]).tolist())
+    return out
 
 
 def fit_all_speeds(db: HydrodynamicDatabase, tolerance=0.005):

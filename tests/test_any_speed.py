@@ -13,9 +13,8 @@ import numpy as np
 import pytest
 
 from flapfoil.models.constants import GRAVITY, KNOT
-from flapfoil.models.hydrodynamic_database import (HydrodynamicDatabase, default_database_path, load_database,
-                                                   speed_interpolation_error)
-from flapfoil.models.radiation_fit import BAND_MAX_NONDIMENSIONAL, fit_hull
+from flapfoil.models.hydrodynamic_database import default_database_path, load_database
+from flapfoil.models.radiation_fit import BAND_MAX_NONDIMENSIONAL, fit_hull, speed_interpolation_error
 
 DATA = Path(__file__).resolve().parent / "data"
 #: a Capytaine-treatment database small enough to commit: Wigley III (L = 3 m) on 128 panels, 6 wave lengths,
@@ -115,6 +114,20 @@ def test_capytaine_treatment_interpolates_in_speed_within_one_percent_of_the_rao
     # a stored speed is its own data, untouched
     stored = cdb.at_speed(U)
     np.testing.assert_array_equal(stored.added_mass.values, cdb.dataset.sel(forward_speed=U).added_mass.values)
+
+
+def test_a_capytaine_treatment_database_read_from_its_file_gives_raos_and_a_fit_at_a_stored_speed():
+    # Capytaine writes the encounter frequency per wave direction; read back, it must be one per frequency
+    from flapfoil.models.seakeeping import response_amplitude_operators
+
+    cdb = load_database(CAPYTAINE_DB)
+    U = float(cdb.speeds[3])
+    omega_e, A, _ = cdb.radiation(U)
+    assert omega_e.shape == (A.shape[0],)
+    k = cdb.omega**2 / GRAVITY
+    np.testing.assert_allclose(omega_e, cdb.omega + k * U, rtol=1e-9)
+    assert response_amplitude_operators(cdb, U).heave.shape == cdb.omega.shape
+    assert fit_hull(cdb, U).report["max_pole_real_part"] < 0
 
 
 def test_a_speed_outside_the_database_is_refused_naming_the_key_the_value_and_the_range(db):
