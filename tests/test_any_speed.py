@@ -203,5 +203,71 @@ def test_the_hull_fmu_at_a_speed_between_the_database_speeds_runs_the_fit_at_tha
     np.testing.assert_array_equal(thrust, record.columns["wing.thrust"])
 
 
+def print_tables():
+    """The interpolation-error tables of docs/hull_pipeline.md ("Any speed between the database's")."""
+    db = load_database(default_database_path("paper_ship"))
+    sp = db.speeds
+    print("| left out [kn] | from (nearest below, above) [kn] | A, B in the fit band | A, B whole grid | excitation "
+          "| heave RAO | pitch RAO |")
+    print("|---|---|---|---|---|---|---|")
+    for i in range(1, len(sp) - 1):
+        e = speed_interpolation_error(db, sp[i])
+        band = max(np.max(e["added_mass_in_band"]), np.max(e["radiation_damping_in_band"]))
+        whole = max(np.max(e["added_mass"]), np.max(e["radiation_damping"]))
+        print(f"| {sp[i] / KNOT:.2f} | {sp[i - 1] / KNOT:.2f}, {sp[i + 1] / KNOT:.2f} | {100 * band:.3f} % | "
+              f"{100 * whole:.3g} % | {np.max(e['excitation']):.2g} | {100 * e['rao'][0]:.3f} % | "
+              f"{100 * e['rao'][1]:.3f} % |")
+    cdb = load_database(CAPYTAINE_DB)
+    length = cdb.dataset.attrs["length_m"]
+    print("\n| left out Fn | A | B | excitation | heave RAO | pitch RAO |\n|---|---|---|---|---|---|")
+    for U in cdb.speeds[1:-1]:
+        e = speed_interpolation_error(cdb, U)
+        print(f"| {U / math.sqrt(GRAVITY * length):.2f} | {100 * np.max(e['added_mass']):.2f} % | "
+              f"{100 * np.max(e['radiation_damping']):.2f} % | {100 * np.max(e['excitation']):.2f} % | "
+              f"{100 * e['rao'][0]:.2f} % | {100 * e['rao'][1]:.2f} % |")
+
+
+def compare_with_solved(path):
+    """The committed database's coefficients, RAOs and fit at the speed of a database solved at one speed
+    (``flapfoil hydro build --speeds-kn U``), against that database's."""
+    from flapfoil.models.hull_time_domain import CumminsModel
+    from flapfoil.models.seakeeping import response_amplitude_operators
+
+    db, solved = load_database(default_database_path("paper_ship")), load_database(path)
+    U = float(solved.speeds[0])
+    we, a_s, b_s = solved.radiation(U)
+    _, a_d, b_d = db.radiation(U)
+    band = we <= BAND
+
+    def rel(d, s):
+        return float(np.max(np.abs(d - s).max(axis=0) / np.abs(s).max(axis=0)))
+
+    print(f"at {U / KNOT:.4g} kn: A {rel(a_d, a_s):.2g} (fit band {rel(a_d[band], a_s[band]):.2g}), "
+          f"B {rel(b_d, b_s):.2g} (fit band {rel(b_d[band], b_s[band]):.2g}), "
+          f"excitation {rel(db.excitation(U), solved.excitation(U)):.2g}")
+    rs, rd = response_amplitude_operators(solved, U), response_amplitude_operators(db, U)
+    print("RAOs: " + ", ".join(f"{m} {rel(rd[m].values, rs[m].values):.2g}" for m in ("heave", "pitch")))
+    fits = {"solved": fit_hull(solved, U), "derived": fit_hull(db, U)}
+    for name, f in fits.items():
+        r = f.report
+        print(f"fit ({name}): {r['states']} states, A {np.max(r['added_mass_relative_error']):.4f}, "
+              f"B {np.max(r['damping_relative_error']):.4f}, max Re(pole) {r['max_pole_real_part']:.4f}, "
+              f"passive {r['passive_over_band']}")
+    x = {n: CumminsModel(f.to_dict()).raos(db.omega) for n, f in fits.items()}
+    diff = np.abs(x["derived"] - x["solved"]).max(axis=0) / np.abs(x["solved"]).max(axis=0)
+    print(f"time-domain models' RAOs: heave {diff[0]:.2g}, pitch {diff[1]:.2g}")
+
+
 if __name__ == "__main__":
-    print(build_capytaine_reference(Path(sys.argv[1]) if len(sys.argv) > 1 else CAPYTAINE_DB))
+    import argparse
+
+    parser = argparse.ArgumentParser(description="the figures of docs/hull_pipeline.md, 'Any speed'")
+    parser.add_argument("--rebuild", action="store_true", help=f"rebuild {CAPYTAINE_DB.name} (about a minute)")
+    parser.add_argument("--against", metavar="DB.nc", help="compare with a database solved at one speed")
+    args = parser.parse_args()
+    if args.rebuild:
+        print(build_capytaine_reference())
+    elif args.against:
+        compare_with_solved(args.against)
+    else:
+        print_tables()
