@@ -41,7 +41,7 @@ the lowest stored speed to the highest, not only the stored ones:
 * strip treatment: the closed form above on zero-speed coefficients.  The
   zero-speed radiation is needed at the new encounter frequencies; every
   stored speed holds it at its own encounter frequencies (its strip terms
-  removed exactly: they depend on A33', B33' alone, which carry none), so
+  removed exactly: they depend on A33', B33' alone, which get none), so
   all speeds together sample A'(w_e), B'(w_e) densely from the lowest wave
   frequency to the highest speed's highest encounter frequency, and a cubic
   spline through those samples gives it anywhere in between.  The
