@@ -203,6 +203,31 @@ def test_the_hull_fmu_at_a_speed_between_the_database_speeds_runs_the_fit_at_tha
     np.testing.assert_array_equal(thrust, record.columns["wing.thrust"])
 
 
+
+def test_the_five_mode_hull_at_a_speed_between_the_database_speeds_reads_its_lateral_fit_from_the_file(db):
+    # ship.lateral: the fit file carries the sway-roll-yaw data set at 11.3 kn too; heave and pitch are those of
+    # the heave-pitch hull alone, bit for bit (head seas: the planes are uncoupled, docs/lateral_motions.md)
+    from flapfoil.orchestrator.master import CoSimulation
+    from flapfoil.orchestrator.scenario import load_scenario
+
+    runs, files = {}, {}
+    for lateral in (False, True):
+        scenario = load_scenario(SCENARIOS / "paper_ss5_10p6kn.yaml", [
+            "ship.speed_kn=11.3", "simulation.duration=30", "simulation.compare_without_wing=false",
+            "wing.enabled=false", f"ship.lateral={str(lateral).lower()}"])
+        sim = CoSimulation(scenario, db)
+        plans, _, _ = sim.plan(sim.system)
+        files[lateral] = json.loads(Path(plans["hull"].parameters["hull_fit_file"]).read_text())
+        record = sim.run()
+        assert record.status == "ok", record.failed
+        runs[lateral] = record.columns
+    assert "lateral" not in files[False]
+    assert [f["speed_m_s"] for f in files[True]["lateral"]["fits"]] == [11.3 * KNOT]
+    assert np.all(np.isfinite(runs[True]["hull.roll"]))
+    for name in ("hull.heave", "hull.pitch"):
+        np.testing.assert_array_equal(runs[True][name], runs[False][name])
+
+
 def print_tables():
     """The interpolation-error tables of docs/hull_pipeline.md ("Any speed between the database's")."""
     db = load_database(default_database_path("paper_ship"))
