@@ -99,7 +99,8 @@ def test_database_round_trips_through_netcdf(databases, tmp_path):
     np.testing.assert_allclose(back.radiation(FN02)[1], db.radiation(FN02)[1], rtol=1e-12)
     np.testing.assert_allclose(back.mass_matrix(), db.mass_matrix())
     assert back.dataset.attrs["forward_speed_treatment"] == "strip"
-    with pytest.raises(ValueError, match="speed = 9.*expected one of"):
+    with pytest.raises(ValueError, match=r"speed = 17.49 kn \(9 m/s\): outside the speeds of .* expected 0 to "
+                                         r"2.109 kn \(0 to 1.085 m/s\)"):
         back.at_speed(9.0)
 
 
