@@ -79,16 +79,15 @@ def cmd_hull_resistance(args):
 def cmd_hull_fit(args):
     from flapfoil.models.constants import KNOT
 
-    from .frequency_reports import nearest_stored_speed
     from .hull_reports import radiation_fit_report
 
     hull = _hull(args)
     db = _database_for(hull, args.database)
-    i = nearest_stored_speed(db.speeds, args.speed_kn * KNOT)
-    if i is None:
-        raise UserError(f"--speed-kn {args.speed_kn}: not a speed of the database {db.source!r}; expected one of "
-                        f"{', '.join(f'{u / KNOT:.2f}' for u in db.speeds)} kn")
-    _print(radiation_fit_report(hull.name, db, db.speeds[i], args.speed_kn, args.tolerance, args.out))
+    try:  # a stored speed within 0.01 kn, or any speed between the stored ones
+        speed = db.resolve_speed(args.speed_kn * KNOT, "--speed-kn", tolerance=0.01 * KNOT)
+    except ValueError as err:
+        raise UserError(str(err)) from None
+    _print(radiation_fit_report(hull.name, db, speed, args.speed_kn, args.tolerance, args.out))
     return 0
 
 
@@ -180,12 +179,11 @@ def cmd_rao(args):
         hull = _hull(args)
         db = _database_for(hull)
         length, hull_name = hull.length, hull.name
-    flag = "--speeds-kn" if args.speeds_kn else "--froude"
     try:
-        speeds = chosen_speeds(db.speeds, length, _parse_list(args.speeds_kn, "speeds-kn") if args.speeds_kn else None,
+        speeds = chosen_speeds(db, length, _parse_list(args.speeds_kn, "speeds-kn") if args.speeds_kn else None,
                                _parse_list(args.froude, "froude") if args.froude else None)
     except ValueError as err:
-        raise UserError(f"{flag} {err}") from None
+        raise UserError(str(err)) from None
     if args.wing and any(u <= 0 for u in speeds):
         raise UserError("--wing: the wing needs forward speed; leave Fn = 0 out of --froude")
     sea = {"hs": args.hs, "tp": args.tp, "gamma": args.gamma, "components": args.components, "seed": args.seed}

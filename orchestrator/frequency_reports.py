@@ -15,31 +15,20 @@ import numpy as np
 from flapfoil.models.constants import GRAVITY, KILOPOND, KNOT, froude_number
 
 
-def nearest_stored_speed(speeds, speed, tolerance=0.01 * KNOT):
-    """The index of the database speed within ``tolerance`` [m/s] of ``speed``, or None."""
-    i = int(np.argmin(np.abs(speeds - speed)))
-    return i if abs(speeds[i] - speed) <= tolerance else None
-
-
-def chosen_speeds(speeds, length, speeds_kn=None, froudes=None):
-    """The stored speeds [m/s] asked for by knots (within 0.01 kn) or else by Froude numbers (within 0.01);
-    all of them when neither is given. ValueError for one the database does not have."""
+def chosen_speeds(db, length, speeds_kn=None, froudes=None):
+    """The speeds [m/s] asked for by knots (a stored speed within 0.01 kn, or any speed between the stored
+    ones: HydrodynamicDatabase.resolve_speed) or else by Froude numbers (stored speeds, within 0.01); all the
+    stored speeds when neither is given. ValueError for one the database cannot give."""
+    speeds = db.speeds
     if speeds_kn is not None:
-        chosen = []
-        for kn in speeds_kn:
-            i = nearest_stored_speed(speeds, kn * KNOT)
-            if i is None:
-                raise ValueError(f"{kn:g}: not a speed of the database; expected one of "
-                                 f"{', '.join(f'{u / KNOT:.2f}' for u in speeds)} kn")
-            chosen.append(speeds[i])
-        return chosen
+        return [db.resolve_speed(kn * KNOT, "--speeds-kn", tolerance=0.01 * KNOT) for kn in speeds_kn]
     if froudes is not None:
         fns = np.array([froude_number(u, length) for u in speeds])
         chosen = []
         for fn in froudes:
             i = int(np.argmin(np.abs(fns - fn)))
             if abs(fns[i] - fn) > 0.01:
-                raise ValueError(f"{fn}: no stored speed within 0.01; the database has Fn = "
+                raise ValueError(f"--froude {fn}: no stored speed within 0.01; the database has Fn = "
                                  f"{', '.join(f'{f:.3f}' for f in fns)}")
             chosen.append(speeds[i])
         return chosen

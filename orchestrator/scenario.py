@@ -595,11 +595,6 @@ def unit_sections(scenario: Scenario):
 
 #: recorded samples after the ramp a run needs for its statistics and plots (the plots want > 10 samples)
 STATISTICS_MIN_SAMPLES = 10
-#: `flapfoil hydro build --speeds-kn U` of the default hull (80 frequencies, strip theory), measured
-#: on the 2-core development machine (docs/hull_pipeline.md)
-HYDRO_BUILD_ONE_SPEED = "about 1 minute on 2 cores"
-
-
 def check_statistics_window(scenario: Scenario, source="scenario"):
     """A run that writes results (``flapfoil run``, a sweep's case, ``scenario check``) lasts long enough
     for its statistics and plots; a co-simulation by itself (the API's CoSimulation) may be shorter."""
@@ -659,14 +654,10 @@ def check_against_hull(scenario: Scenario, source="scenario"):
     except (FileNotFoundError, ValueError) as err:
         raise ScenarioError(f"{source}: key 'ship.hull' = {hull!r}: {err}") from None
     U = scenario.ship.speed
-    speeds = db.speeds
-    if min(abs(speeds - U)) > 1e-3:
-        hull_arg = "" if hull == "paper_ship" else f" --hull {db.dataset.attrs.get('hull', hull)}"
-        raise ScenarioError(
-            f"{source}: key 'ship.speed_kn' = {U / KNOT:.4g} kn ({U:.4g} m/s): not a speed of the hull's database; "
-            f"expected one of {', '.join(f'{u / KNOT:.2f}' for u in speeds)} kn. For another speed, build a database "
-            f"with it: `flapfoil hydro build{hull_arg} --speeds-kn {U / KNOT:.4g} --out my_hull.nc` "
-            f"({HYDRO_BUILD_ONE_SPEED}) and give `ship.hull: my_hull.nc` in the scenario")
+    try:  # a stored speed, or any speed between the stored ones (HydrodynamicDatabase.at_speed)
+        db.resolve_speed(U, "key 'ship.speed_kn'")
+    except ValueError as err:
+        raise ScenarioError(f"{source}: {err}") from None
     L = float(db.dataset.attrs.get("length_m", PAPER_HYDROSTATICS["length_m"]))
     T = float(db.dataset.attrs.get("draught_m", PAPER_HYDROSTATICS["draught_m"]))
     sea = scenario.sea

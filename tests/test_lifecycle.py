@@ -278,10 +278,11 @@ def test_the_wing_span_is_bounded_by_the_beam(tmp_path, capsys):
     assert "key 'wing.span' = 100 m: wider than the hull's beam (6.7 m); expected span <= 6.7 m" in err
 
 
-def test_a_speed_not_in_the_database_says_how_to_get_one(capsys):
-    err = error_of(capsys, ["scenario", "check", str(PAPER), "--set", "ship.speed_kn=11.3"])
-    assert "expected one of" in err
-    assert "`flapfoil hydro build --speeds-kn 11.3 --out my_hull.nc`" in err and "ship.hull: my_hull.nc" in err
+def test_a_speed_outside_the_database_says_its_range(capsys):
+    err = error_of(capsys, ["scenario", "check", str(PAPER), "--set", "ship.speed_kn=16"])
+    assert "key 'ship.speed_kn' = 16 kn (8.231 m/s): outside the speeds of the hydrodynamic database" in err
+    assert "expected 0 to 15.07 kn (0 to 7.752 m/s)" in err
+    assert main(["scenario", "check", str(PAPER), "--set", "ship.speed_kn=11.3"]) == 0  # between two: any speed
 
 
 # --- 20: rao --database, hydro build's default output, hydro validate's data, --hull help --------------------------

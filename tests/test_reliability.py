@@ -35,7 +35,7 @@ BAD = [
     ("sea:\n  hs: -1.0\n", ["key 'sea.hs' = -1.0", "greater than 0"]),
     ("sea:\n  tp: 2.0\n", ["key 'sea.tp' = 2.0", "expected tp >="]),
     ("sea:\n  tp: 40.0\n", ["key 'sea.tp' = 40.0", "of the sea's energy lies below", "expected at most 0.1 %"]),
-    ("ship:\n  speed_kn: 11.3\n", ["key 'ship.speed_kn' = 11.3 kn", "expected one of"]),
+    ("ship:\n  speed_kn: 16\n", ["key 'ship.speed_kn' = 16 kn", "expected 0 to 15.07 kn"]),
     ("ship:\n  speed_mps: 5.0\n", ["give speed_kn or speed_mps, not both"]),
     ("wing:\n  depth: 2.0\n", ["key 'wing.depth' = 2.0", "above the keel"]),
     ("wing:\n  depth: 40.0\n", ["key 'wing.depth' = 40.0", "expected depth <="]),

@@ -25,7 +25,7 @@ base: {SCENARIOS / 'paper_ss5_10p6kn.yaml'}
 name: four
 axes:
   controller.feathering: [0.25, 0.75]
-  ship.speed_kn: [10.6, 11.3]     # 11.3 kn is not a database speed: those cases fail
+  ship.speed_kn: [10.6, 16]       # 16 kn is above the database's speeds: those cases fail
 set:
   simulation.duration: 40
   simulation.compare_without_wing: false
@@ -37,9 +37,9 @@ output: {tmp_path / 'out'}
     assert dict(ds.sizes) == {"controller__feathering": 2, "ship__speed_kn": 2}
     assert list(ds.controller__feathering.values) == [0.25, 0.75]
     ok = ds.sel(ship__speed_kn=10.6)
-    failed = ds.sel(ship__speed_kn=11.3)
+    failed = ds.sel(ship__speed_kn=16)
     assert list(ok.status.values) == ["ok", "ok"] and list(failed.status.values) == ["failed", "failed"]
-    assert all("not a speed of the hull's database" in r for r in failed.reason.values)
+    assert all("outside the speeds of the hydrodynamic database" in r for r in failed.reason.values)
     assert np.all(np.isfinite(ok.mean_thrust_N.values)) and np.all(np.isnan(failed.mean_thrust_N.values))
     # less feathering, more thrust (thrust ~ 1 - w)
     assert ok.mean_thrust_N.sel(controller__feathering=0.25) > ok.mean_thrust_N.sel(controller__feathering=0.75)

@@ -230,4 +230,4 @@ def test_tank_and_wing_rao_commands(tmp_path, capsys):
     assert "mean thrust" in out and (tmp_path / "rao" / "rao.png").is_file()
     assert "heave_rao_with_wing" in (tmp_path / "rao" / "rao.csv").read_text().splitlines()[0]
     assert main(["foil", "tank", "--st", "0.2:x:3"]) == 2
-    assert main(["rao", "--wing", "--speeds-kn", "11.3"]) == 2
+    assert main(["rao", "--wing", "--speeds-kn", "16"]) == 2  # above the database's speeds
