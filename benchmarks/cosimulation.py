@@ -150,6 +150,15 @@ def main(argv=None):
           f"{wall:.1f} s wall, {args.duration / wall:.0f} x real time, {1e6 * wall / n:.1f} us per step "
           f"(median of {len(walls)}; runs: {', '.join(f'{args.duration / w:.0f} x' for w in walls)})")
 
+    plans, connections, _ = sim.plan(sim.system)
+    connected = {(c.source, c.output) for c in connections}
+    traffic = [(name, len(p.inputs), len(p.outputs), sum((name, v) in connected for v in p.outputs))
+               for name, p in plans.items()]
+    print("FMI traffic per macro step: " + "; ".join(
+        f"{name} set {n_in}, get {n_out} ({n_conn} connected)" for name, n_in, n_out, n_conn in traffic)
+        + f"; {3 * len(traffic)} calls, {sum(t[1] + t[2] for t in traffic)} values "
+        f"({sum(t[1] + t[3] for t in traffic)} if only the connected outputs were read every step)")
+
     b = bridge_costs(sim)
     empty = b["empty Python call"]
     print("pythonfmu's bridge, the controller FMU, us per call (each timed through a Python lambda, "
@@ -194,7 +203,19 @@ def main(argv=None):
         print(f"libcosim, same FMUs and step (OSP export, fixed-step): {wall_lc:.1f} s wall, "
               f"{args.duration / wall_lc:.0f} x real time; libcosim / flapfoil = {wall_lc / wall:.2f}")
     except ImportError:
+        wall_lc = None
         print("libcosim: libcosimpy not installed (pip install 'flapfoil[osp]')")
+
+    # the targets of the performance work, measured above in this run on this machine
+    def target(label, value, ok, goal):
+        return f"  {label}: {value} ({'met' if ok else 'missed'}; target {goal})"
+
+    print(f"targets ({os.cpu_count()} cores, {args.duration:.0f} s of the paper case):")
+    print(target("co-simulation / in-process", f"{wall / wall_ip:.2f}", wall / wall_ip <= 2.5, "<= 2.5"))
+    if wall_lc is not None:
+        print(target("libcosim / flapfoil", f"{wall_lc / wall:.2f}", wall_lc / wall >= 6, ">= 6"))
+    print(target("x real time", f"{args.duration / wall:.0f}", args.duration / wall >= 1000,
+                 ">= 1000 for the 3-hour case" + ("" if args.duration == 10800 else "; this run is not 3 hours")))
 
     if args.sweep_cases:
         from flapfoil.orchestrator.sweep import run_sweep
