@@ -310,7 +310,8 @@ def cmd_run(args):
     if args.resume:
         # the run continues as it started: its scenario, its folder
         given = [name for name, value in (("a scenario file", args.scenario), ("--set", args.set),
-                                           ("--out", args.out), ("--overwrite", args.overwrite)) if value]
+                                           ("--out", args.out), ("--overwrite", args.overwrite),
+                                           ("--realtime", args.realtime)) if value]
         if given:
             raise UserError(f"--resume {args.resume}: {' and '.join(given)} cannot be given with it (a resumed run "
                             f"continues with the scenario and the folder it started with); expected only "
@@ -327,7 +328,10 @@ def cmd_run(args):
     else:
         if not args.scenario:
             raise UserError("run: expected a scenario file (or --resume DIR)")
-        scenario = _load_run_input(args.scenario, args.set or ())
+        sets = list(args.set or ())
+        if args.realtime is not None:
+            sets.append(f"simulation.realtime={args.realtime}")
+        scenario = _load_run_input(args.scenario, sets)
         out = args.out
     every = _seconds(args.checkpoint_every) if args.checkpoint_every else None
     if every is not None and every <= 0:
@@ -555,6 +559,9 @@ def build_parser():
     run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a key, e.g. sea.hs=3")
     run.add_argument("--overwrite", action="store_true",
                      help="replace the results of another run in the output folder (refused otherwise)")
+    run.add_argument("--realtime", nargs="?", const="1", default=None, metavar="FACTOR",
+                     help="pace the run to the wall clock (FACTOR simulated seconds per wall second, default 1): "
+                          "hardware in the loop; the summary gives the overruns and the step lateness")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
 

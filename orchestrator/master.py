@@ -42,7 +42,8 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, 
 from flapfoil.fmus.fmu_support import MASTER_LOGS
 
 from . import foreign, kinds
-from .lifecycle import InterruptGuard, OutputError, Progress as _ProgressBar, RunInterrupted, UnitWatchdog, _atomic_write
+from .lifecycle import (InterruptGuard, OutputError, Progress as _ProgressBar, RealTimePacer, RunInterrupted,
+                        UnitWatchdog, _atomic_write)
 from .scenario import Scenario, ScenarioError
 from .sea import sea_components, sea_parameters  # noqa: F401  (sea_components: the sea the FMUs build, here)
 from .system import FOREIGN, Connection, System, Unit, expand_connections, parse_connection, ship_system, step_order
@@ -261,6 +262,7 @@ class RunRecord:
     failed: str = ""
     steps_done: int = 0
     interrupted: bool = False  # Ctrl-C: ``failed`` says when; the partial record is kept
+    pacing: dict = field(default_factory=dict)  # simulation.realtime: how the run kept to the wall clock
 
     @property
     def status(self):
@@ -426,6 +428,8 @@ class CoSimulation:
         steps_done = 0
         guard = InterruptGuard().__enter__()
         watchdog = UnitWatchdog(s.unit_timeout).__enter__() if s.unit_timeout else None
+        # hardware in the loop: the run with the system's controllers paced to the wall clock (not the bare hull's)
+        pacer = RealTimePacer(s.realtime, h, n) if s.realtime and with_wing is not False else None
         try:
             for u in units.values():
                 current = u.name
@@ -470,7 +474,9 @@ class CoSimulation:
                 self._check_finite(data, k, names, t_now)
 
             where = [order.units.index(current) if current in order.units else 0, start]
-            loop = _compile_loop(stepping, gathers, jacobi, bus, data, check_finite, events, where, watchdog)
+            loop = _compile_loop(stepping, gathers, jacobi, bus, data, check_finite, events, where, watchdog, pacer)
+            if pacer is not None:
+                pacer.start(start)
             try:
                 loop(start, n, h, following(start))
             except CoSimulationError:
@@ -530,6 +536,8 @@ class CoSimulation:
                 u.close()
             guard.__exit__(None, None, None)
         record.wall_time = time.perf_counter() - t_wall
+        if pacer is not None:
+            record.pacing = pacer.report(record.steps_done)
         m = record.steps_done + 1
         record.time = record.time[:m]
         record.columns = {name: data[:m, j].copy() for j, name in enumerate(names)}
@@ -569,16 +577,18 @@ class _Gather:
                 self.inputs[pos] += bus.take(src)
 
 
-def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where, watchdog=None):
+def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where, watchdog=None, pacer=None):
     """The step loop for this graph, generated as Python source: each unit's calls straight to its FMU's C
     functions with its preallocated buffers, in the derived order (what the hand-written loop did for
     three units, for any graph).  ``where`` gets the unit index (or the label of the work in hand) and the
     step when something raises; any exception, KeyboardInterrupt included, leaves the loop after that.
     Per-step checks (the finite bus today) go after the record's row; work every few steps (progress,
     checkpoints) in ``events``, called when the step reaches the one it last returned.  ``watchdog``: a
-    :class:`~flapfoil.orchestrator.lifecycle.UnitWatchdog` that times every unit's step (only when given)."""
+    :class:`~flapfoil.orchestrator.lifecycle.UnitWatchdog` that times every unit's step (only when given);
+    ``pacer``: a :class:`~flapfoil.orchestrator.lifecycle.RealTimePacer` called after every step (only when
+    given: a run that is not paced has no line for it)."""
     ns = {"take": bus.take, "row": bus, "data": data, "isfinite": math.isfinite, "ones": np.ones(bus.size),
-          "check_finite": check_finite, "events": events, "where": where}
+          "check_finite": check_finite, "events": events, "where": where, "pace": pacer}
     gather, setr, step, getr = [], [], [], []
     for j, (u, g) in enumerate(zip(units, gathers)):
         ns.update({f"c{j}": u._c, f"set{j}": u._set_real, f"get{j}": u._get_real, f"do{j}": u._do_step,
@@ -621,6 +631,7 @@ def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where
     src += ["            data[k + 1] = row",
             "            if not isfinite(rdot(ones)):  # NaN or inf anywhere on the bus: find it and stop",
             "                check_finite(k + 1, t + h)",
+            *(["            pace(k + 1)  # simulation.realtime"] if pacer is not None else []),
             "            if k + 1 == next_event:  # progress, checkpoints",
             "                u = 'checkpoint'",
             "                next_event = events(k + 1, t + h)",

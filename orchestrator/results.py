@@ -112,6 +112,7 @@ def summarise(record, scenario, wing_arm=None, bare=None):
          "coupling_algorithm": scenario.simulation.algorithm}
     if record.failed:
         s["reason"] = record.failed
+    s.update(record.pacing)  # simulation.realtime: the overruns and the lateness of the paced run
     if keep.sum() > 1:
         if "heave" in c and "pitch" in c:  # a foreign hull may name its motions otherwise
             s["heave_significant_m"] = 4 * float(np.std(c["heave"]))

@@ -133,6 +133,9 @@ class Simulation(_Section):
     compare_without_wing: bool = Field(default=True, description="also run the bare hull for the plots")
     unit_timeout: Optional[float] = Field(default=None, gt=0, description="wall seconds one unit's step may take "
                                           "before the run stops it (off by default)")
+    realtime: Optional[float] = Field(default=None, gt=0, le=1000, description="pace the run to the wall clock: "
+                                      "simulated seconds per wall second (1: real time), for hardware in the loop; "
+                                      "the summary gives the overruns and the step lateness (off by default)")
     # 60 s: much longer than the thrust's correlation time (1.4 s measured), shorter than the slowest beat of the
     # discretised sea (2 pi / spacing of the encounter frequencies, ~300 s for 200 components), beyond which
     # window means scatter less than a real sea's would (docs/paper_case.md, the window study)
@@ -300,7 +303,7 @@ class _ScenarioMethods(_Section):
         it lies: the same scenario on a machine that keeps the file elsewhere (a sweep's worker) has the same
         digest, and a file rebuilt in place gives another."""
         content = self.model_dump(mode="json", exclude={"name": True, "description": True, "output": True,
-                                                        "simulation": {"unit_timeout"}})
+                                                        "simulation": {"unit_timeout", "realtime"}})
         # a kind's section no unit of the system takes, left at its defaults, says nothing of the numbers (and
         # leaves the digests of scenarios written before that kind existed as they were)
         used = {kind.section_key for _, kind, _ in unit_sections(self)}
