@@ -105,6 +105,27 @@ class Variant(_Strict):
         return self
 
 
+class VariantTarget(_Strict):
+    """The cases of a group that get every variant: all of them, or those with these values."""
+
+    group: str
+    sea_states: Optional[list[Union[int, str]]] = None
+    speeds_kn: Optional[list[float]] = None
+    seeds: Optional[list[int]] = None
+    encounter_frequencies: Optional[list[float]] = None
+    headings_deg: Optional[list[float]] = None
+
+    def takes(self, group, values):
+        if group != self.group:
+            return False
+        for key, field in (("sea_state", "sea_states"), ("speed_kn", "speeds_kn"), ("seed", "seeds"),
+                           ("encounter_frequency_rad_s", "encounter_frequencies"), ("heading_deg", "headings_deg")):
+            allowed = getattr(self, field)
+            if allowed is not None and key in values and values[key] not in [type(values[key])(a) for a in allowed]:
+                return False
+        return True
+
+
 class ActuatorLimits(_Strict):
     """The wing's actuator: a controller's time at its limits is counted against these (a built-in law's own
     limits are its section's, the same by default)."""
@@ -123,7 +144,8 @@ class Battery(_Strict):
                                 "(units and connections, as scenarios/vertical_foil_bow_quartering.yaml)")
     groups: list[Group] = Field(min_length=1)
     variants: dict[str, Variant] = {}
-    variants_on: list[str] = Field(default=[], description="the groups whose cases get each variant")
+    variants_on: list[Union[str, VariantTarget]] = Field(default=[], description="the groups (or the cases of a "
+                                                        "group with given values) that get each variant")
     criteria: Criteria = Criteria()
     actuator_limits: ActuatorLimits = ActuatorLimits()
 
@@ -132,7 +154,8 @@ class Battery(_Strict):
         names = [g.name for g in self.groups]
         if len(set(names)) != len(names):
             raise ValueError(f"group names {names}: expected each once")
-        for g in self.variants_on:
+        self.variants_on = [VariantTarget(group=t) if isinstance(t, str) else t for t in self.variants_on]
+        for g in (t.group for t in self.variants_on):
             if g not in names:
                 raise ValueError(f"variants_on names group {g!r}; expected one of {names}")
         if any(g.kind == "oblique" for g in self.groups) and not self.vertical_foil:

@@ -63,7 +63,7 @@ def plan(under_test, against, battery):
                 continue
             data = case_scenario(battery, group, sea, c)
             planned.append({**entry, "scenario": data, "id": case_id(data)})
-            if c is under_test and group.name in battery.variants_on:
+            if c is under_test and any(t.takes(group.name, values) for t in battery.variants_on):
                 for name, variant in battery.variants.items():
                     varied, why = apply_variant(data, variant)
                     v = {**entry, "variant": name}

@@ -108,7 +108,7 @@ def controller_from_arg(arg: str) -> Controller:
         section = {"law": arg}
         if arg == "paper":
             section["feathering"] = 0.5
-        return Controller(arg, section, "built-in")
+        return Controller(arg, section, f"the built-in {arg.replace('_', ' ')} law")
     path = Path(arg)
     if path.suffix == ".fmu":
         if not path.is_file():

@@ -220,7 +220,10 @@ def _write_markdown(out, under_test, controllers, battery, results, response, pa
         L += [f"* {r['controller']}, {case_label(r)}: {r['summary'].get('reason')}" for r in failed_runs]
         L.append("")
     if skipped:
-        L += ["Skipped:", ""] + [f"* {case_label(r)}: {r['skipped']}" for r in skipped] + [""]
+        by_reason = {}
+        for r in skipped:
+            by_reason.setdefault(r["skipped"], []).append(case_label(r))
+        L += ["Skipped:", ""] + [f"* {why}: {', '.join(labels)}" for why, labels in by_reason.items()] + [""]
     for name, title in (("thrust_vs_encounter_frequency.png", "Thrust against encounter frequency"),
                         ("thrust_per_sea_state.png", "Thrust per sea state"),
                         ("robustness.png", "Robustness: change from the nominal case")):

@@ -44,7 +44,9 @@ groups:
      duration: 200}
   - {name: oblique, kind: oblique, sea_states: [5], headings_deg: [150.0], speeds_kn: [10.6], seeds: [1],
      duration: 200}
-variants_on: [irregular]
+# the robustness variants on one case (a variant case is judged like its nominal one: against the paper law on
+# the same waves)
+variants_on: [{group: irregular, sea_states: [5], speeds_kn: [10.6], seeds: [1]}]
 variants:
   noisy_delayed_sensor:
     sensor: {noise_std: {heave_velocity: 0.05, pitch_velocity: 0.005}, delay_steps: 2, seed: 1}
