@@ -23,7 +23,8 @@ REFERENCE = "paper"
 
 
 def add_parser(subparsers):
-    """``controller test``: registered by the command line as ``flapfoil controller test``."""
+    """``flapfoil controller test``: its parser under the command line's subparsers (``args.func`` is
+    :func:`run`)."""
     p = subparsers.add_parser("controller", help="test a pitch controller on a battery of cases")
     sub = p.add_subparsers(dest="controller_command", required=True)
     t = sub.add_parser("test", help="run a test battery for a controller against the built-in laws; exit 0 "
@@ -41,6 +42,7 @@ def add_parser(subparsers):
     t.add_argument("--out", default=None, help="output folder (default results/controller_test/NAME_BATTERY)")
     t.add_argument("--junit", default=None, help="JUnit XML file (default OUT/junit.xml)")
     t.add_argument("--quiet", action="store_true", help="no progress display")
+    t.set_defaults(func=run)  # the command line dispatches on args.func
     return p
 
 
