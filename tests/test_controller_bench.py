@@ -118,6 +118,9 @@ def test_the_paper_law_passes_and_the_report_is_written(bench, capsys):
 def test_the_documented_pythonfmu_controller_passes_on_the_same_waves(bench, capsys):
     """The docs' feathering controller is the paper law: every case gives the paper law's numbers; the paper
     law's cases were stored by the first test and are not run again."""
+    doc = (REPO / "docs" / "interoperability.md").read_text()
+    source = re.search(r"<!-- example: feathering_controller.py -->\s*```python\n(.*?)```", doc, re.S).group(1)
+    assert (REPO / "examples" / "controllers" / "feathering_controller.py").read_text() == source
     out = bench["out"] / "paper"
     assert command.run(args(bench["root"] / "feathering_controller.yaml", bench["battery"], out)) == 0
     s = _summary(out)

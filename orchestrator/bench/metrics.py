@@ -98,8 +98,8 @@ def judge(case, reference, criteria):
     else:
         bound = ref - (1 - criteria.thrust_ratio_min) * abs(ref)
         out.append(("thrust", thrust >= bound,
-                    f"mean thrust {thrust:.1f} N against {bound:.1f} N ({criteria.thrust_ratio_min:g} x the paper "
-                    f"law's {ref:.1f} N)"))
+                    f"mean thrust {thrust:.1f} N against at least {bound:.1f} N (the paper law's {ref:.1f} N less "
+                    f"{1 - criteria.thrust_ratio_min:.3g} of its magnitude)"))
     for name, key, bound in (("limits", "theta_limited_fraction", criteria.limits_fraction_max),
                              ("stall", "stall_time_fraction", criteria.stall_fraction_max)):
         v = m.get(key)

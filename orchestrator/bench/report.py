@@ -334,27 +334,40 @@ def _plot_robustness(mine, out):
 
 def _plot_response(response, out):
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     roles = sorted({role for r in response.values() for role, v in r["roles"].items() if v["reads"]})
     if not roles:
         return None
-    fig, axes = plt.subplots(2, len(roles), figsize=(3.6 * len(roles), 5.5), squeeze=False)
+    fig, axes = plt.subplots(2, len(roles), figsize=(3.6 * len(roles), 5.8), squeeze=False)
+    # one colour per controller in every panel; the controller under test (first) in large open markers, so
+    # that a law it reproduces shows inside them
+    styles = {label: dict(color=f"C{i}", marker="o" if i == 0 else "s", markersize=9 if i == 0 else 4,
+                          markerfacecolor="none" if i == 0 else f"C{i}", linestyle="-" if i == 0 else "--")
+              for i, label in enumerate(response)}
+    handles = {}
     for j, role in enumerate(roles):
         for label, r in response.items():
             v = r["roles"].get(role)
             if v is None:
                 continue
-            axes[0, j].loglog(v["omega_rad_s"], np.maximum(v["gain"], 1e-12), "o-", label=label)
-            axes[1, j].semilogx(v["omega_rad_s"], v["phase_deg"], "o-", label=label)
+            line, = axes[0, j].loglog(v["omega_rad_s"], np.maximum(v["gain"], 1e-12), label=label, **styles[label])
+            axes[1, j].semilogx(v["omega_rad_s"], v["phase_deg"], **styles[label])
+            handles[label] = line
             axes[0, j].set_ylabel(f"|theta / {role}| [{v['unit']}]")
+        gains = [g for r in response.values() if role in r["roles"] for g in r["roles"][role]["gain"] if g > 0]
+        if gains:  # a decade either side: a constant gain is a flat line, not rounding noise blown up
+            axes[0, j].set_ylim(min(gains) / 10, max(gains) * 10)
         axes[0, j].set_title(role)
         axes[1, j].set_ylabel("phase [deg]")
         axes[1, j].set_xlabel("frequency [rad/s]")
-        axes[1, j].set_ylim(-185, 185)
+        axes[1, j].set_ylim(-200, 200)
+        axes[1, j].set_yticks([-180, -90, 0, 90, 180])
         for ax in axes[:, j]:
             ax.grid(True, which="both", alpha=0.3)
-    axes[0, 0].legend()
-    fig.tight_layout()
+            ax.xaxis.set_minor_formatter(NullFormatter())
+    fig.legend(list(handles.values()), list(handles), loc="upper center", ncol=len(handles))
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
     fig.savefig(out / "frequency_response.png", dpi=100)
     plt.close(fig)
     return True

@@ -138,7 +138,9 @@ def frequency_response(controller, battery):
             frd = control.frd(response, FREQUENCIES)
             r = frd.frequency_response(FREQUENCIES)
             gain = np.asarray(r.magnitude).ravel()
-            phase = (np.degrees(np.asarray(r.phase).ravel()) + 180.0) % 360.0 - 180.0  # one branch: -180 <= phase < 180
+            # continuous over frequency, its first point in (-180, 180]
+            phase = np.degrees(np.unwrap(np.asarray(r.phase).ravel()))
+            phase -= 360.0 * np.ceil((phase[0] - 180.0 - 1e-6) / 360.0)
             out[role] = {"omega_rad_s": FREQUENCIES.tolist(), "gain": gain.tolist(), "phase_deg": phase.tolist(),
                          "unit": f"rad/{INPUTS[role][0]}", "reads": bool(np.max(gain) > READ_THRESHOLD)}
             frds[role] = frd
