@@ -60,7 +60,21 @@ def tiny_battery(folder):
 
 def args(controller, battery, out, **kw):
     return argparse.Namespace(controller=str(controller), battery=str(battery), against=kw.get("against", "paper"),
-                              workers=1, scheduler=None, out=str(out), junit=kw.get("junit"), quiet=True)
+                              workers=None if kw.get("scheduler") else 1, scheduler=kw.get("scheduler"),
+                              out=str(out), junit=kw.get("junit"), quiet=True)
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    """One Dask worker for the module's runs (``--scheduler``), started once: the user's FMUs reach it as a
+    cluster's workers get them (the local workers of ``--workers`` are the sweep's, tested with it)."""
+    from dask.distributed import LocalCluster
+
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None)
+    try:
+        yield cluster.scheduler_address
+    finally:
+        cluster.close()
 
 
 @pytest.fixture(scope="module")
@@ -86,10 +100,10 @@ def _summary(out):
     return json.loads((Path(out) / "summary.json").read_text())
 
 
-def test_the_paper_law_passes_and_the_report_is_written(bench, capsys):
+def test_the_paper_law_passes_and_the_report_is_written(bench, scheduler, capsys):
     out = bench["out"] / "paper"
     junit = bench["root"] / "ci" / "paper.xml"
-    assert command.run(args("paper", bench["battery"], out, junit=junit)) == 0
+    assert command.run(args("paper", bench["battery"], out, junit=junit, scheduler=scheduler)) == 0
     assert "paper on battery tiny: PASS" in capsys.readouterr().out
     for name in ("report.md", "summary.json", "cases.nc", "thrust_vs_encounter_frequency.png",
                  "thrust_per_sea_state.png", "frequency_response.png"):
@@ -115,14 +129,15 @@ def test_the_paper_law_passes_and_the_report_is_written(bench, capsys):
     assert "effective_power_saving_fraction" in reg["missing"] and reg["missing"]["effective_power_saving_fraction"]
 
 
-def test_the_documented_pythonfmu_controller_passes_on_the_same_waves(bench, capsys):
+def test_the_documented_pythonfmu_controller_passes_on_the_same_waves(bench, scheduler, capsys):
     """The docs' feathering controller is the paper law: every case gives the paper law's numbers; the paper
     law's cases were stored by the first test and are not run again."""
     doc = (REPO / "docs" / "interoperability.md").read_text()
     source = re.search(r"<!-- example: feathering_controller.py -->\s*```python\n(.*?)```", doc, re.S).group(1)
     assert (REPO / "examples" / "controllers" / "feathering_controller.py").read_text() == source
     out = bench["out"] / "paper"
-    assert command.run(args(bench["root"] / "feathering_controller.yaml", bench["battery"], out)) == 0
+    assert command.run(args(bench["root"] / "feathering_controller.yaml", bench["battery"], out,
+                            scheduler=scheduler)) == 0
     s = _summary(out)
     mine = [c for c in s["cases"] if c["controller"] == "feathering_controller" and "id" in c]
     paper = {json.dumps(c["values"], sort_keys=True): c for c in s["cases"] if c["controller"] == "paper"}
@@ -140,9 +155,9 @@ def test_the_documented_pythonfmu_controller_passes_on_the_same_waves(bench, cap
     assert "(roll, sway_velocity, roll_velocity, yaw_velocity)" in capsys.readouterr().out
 
 
-def test_a_controller_holding_theta_fails_naming_the_criteria(bench, capsys):
+def test_a_controller_holding_theta_fails_naming_the_criteria(bench, scheduler, capsys):
     out = bench["out"] / "hold"
-    assert command.run(args(bench["root"] / "HoldController.fmu", bench["battery"], out)) == 1
+    assert command.run(args(bench["root"] / "HoldController.fmu", bench["battery"], out, scheduler=scheduler)) == 1
     printed = capsys.readouterr().out
     s = _summary(out)
     assert not s["passed"]
@@ -153,12 +168,12 @@ def test_a_controller_holding_theta_fails_naming_the_criteria(bench, capsys):
     assert "FAIL" in (out / "report.md").read_text().splitlines()[2]
 
 
-def test_a_controller_of_the_wrong_sign_fails(bench):
+def test_a_controller_of_the_wrong_sign_fails(bench, scheduler):
     """theta = -w atan(v_w / U) turns the wing into its inflow: more angle of attack, more thrust while the section
     holds, and stall. With the dynamic-stall wing the bench trusts, the stall criterion fails it (measured on this
     battery: more mean thrust than the paper law's, stalled 18-20 % of the time against 0)."""
     out = bench["out"] / "wrong"
-    assert command.run(args(bench["root"] / "wrong_sign.yaml", bench["battery"], out)) == 1
+    assert command.run(args(bench["root"] / "wrong_sign.yaml", bench["battery"], out, scheduler=scheduler)) == 1
     s = _summary(out)
     assert "stall" in s["failed_criteria"]
     mine = [c for c in s["cases"] if c["controller"] == "wrong_sign" and "id" in c]

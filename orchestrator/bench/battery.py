@@ -10,6 +10,7 @@ hash of its scenario, so two controllers whose scenarios are equal share one run
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 import math
@@ -204,11 +205,16 @@ def load_battery(spec) -> Battery:
     return battery
 
 
-def sea_state(name, source):
-    """(Hs mean, Tp most probable) of a Bales (1983) North Atlantic sea state."""
+@functools.lru_cache(maxsize=1)
+def _bales():
     from ..benefit import bales_sea_states
 
-    rows = {r["sea_state"]: r for r in bales_sea_states()}
+    return {r["sea_state"]: r for r in bales_sea_states()}
+
+
+def sea_state(name, source):
+    """(Hs mean, Tp most probable) of a Bales (1983) North Atlantic sea state."""
+    rows = _bales()
     row = rows.get(str(name))
     if row is None:
         raise BatteryError(f"{source}: sea state {name!r}: expected one of {', '.join(rows)} (Bales 1983, North "
@@ -231,10 +237,20 @@ def case_id(scenario: dict) -> str:
 
 def ship_length(base: dict) -> float:
     """The hull's length from its database (the regular wave is given as lambda / L)."""
-    from ..scenario import check_against_hull, scenario_from_dict
+    import xarray as xr
+
+    from flapfoil.models.hydrodynamic_database import database_source
+
+    from ..scenario import scenario_from_dict
 
     scenario = scenario_from_dict({"name": "base", **base}, "battery base")
-    return float(check_against_hull(scenario, "battery base").dataset.attrs["length_m"])
+    _, path = database_source(scenario.ship.hull)
+    try:
+        with xr.open_dataset(path) as ds:  # its attributes only (the cases check the database in full)
+            return float(ds.attrs["length_m"])
+    except (OSError, ValueError, KeyError) as err:
+        raise BatteryError(f"battery base: key 'ship.hull' = {scenario.ship.hull!r}: the hull's length from "
+                           f"{path}: {type(err).__name__}: {err}") from None
 
 
 def sea_cases(battery: Battery):
