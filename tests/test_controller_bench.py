@@ -4,7 +4,6 @@ controller alone."""
 
 import argparse
 import json
-import math
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -37,6 +36,14 @@ class HoldController(Fmi2Slave):
     def do_step(self, current_time, step_size):
         return True
 '''
+
+
+NAN_SOURCE = HOLD_SOURCE.replace("class HoldController", "class NanController").replace(
+    """    def do_step(self, current_time, step_size):
+        return True""", """    def do_step(self, current_time, step_size):
+        if current_time >= 10.0:  # a law that has diverged: its output is no longer a number
+            self.theta = float("nan")
+        return True""")
 
 
 def tiny_battery(folder):
@@ -87,8 +94,9 @@ def bench(tmp_path_factory):
     for name in ("feathering_controller", "proportional_controller"):
         FmuBuilder.build_FMU(REPO / "examples" / "controllers" / f"{name}.py", dest=root, needsExecutionTool=False)
         (root / f"{name}.yaml").write_text((REPO / "examples" / "controllers" / f"{name}.yaml").read_text())
-    (root / "hold.py").write_text(HOLD_SOURCE)
-    FmuBuilder.build_FMU(root / "hold.py", dest=root, needsExecutionTool=False)
+    for name, source in (("hold", HOLD_SOURCE), ("nan", NAN_SOURCE)):
+        (root / f"{name}.py").write_text(source)
+        FmuBuilder.build_FMU(root / f"{name}.py", dest=root, needsExecutionTool=False)
     wrong = yaml.safe_load((root / "feathering_controller.yaml").read_text())
     wrong["name"] = "wrong_sign"
     wrong["controller"]["fmu"]["parameters"]["w"] = -0.5
@@ -184,6 +192,20 @@ def test_a_controller_of_the_wrong_sign_fails(bench, scheduler):
                            for c in stalled)
 
 
+def test_a_run_that_diverges_fails_its_case_with_the_masters_message(bench, scheduler, capsys):
+    out = bench["out"] / "nan"
+    assert command.run(args(bench["root"] / "NanController.fmu", bench["battery"], out, scheduler=scheduler)) == 1
+    s = _summary(out)
+    mine = [c for c in s["cases"] if c["controller"] == "NanController" and "id" in c]
+    assert mine and all(c["status"] == "failed" and not c["passed"] for c in mine)
+    for c in mine:
+        stable = next(k for k in c["criteria"] if k["name"] == "stable")
+        assert not stable["passed"] and "the run did not finish" in stable["message"]
+        assert "unit 'controller' at t = 10.0500 s: output 'theta' is not finite" in stable["message"]
+        assert c["metrics"] == {} and c["missing"]["mean_thrust_N"]  # missing with the reason, never 0
+    assert "stable: the run did not finish" in capsys.readouterr().out
+
+
 def test_the_sign_convention_in_a_run(bench):
     """What docs/controller_testing.md's table says, from the paper law's stored case: the wing's vertical
     velocity is heave rate - arm x pitch rate (+up, pitch bow down +), and theta (nose up +) follows it."""
@@ -262,8 +284,11 @@ def test_variant_cases_insert_the_units_or_say_why_not(bench):
     variants = [p for p in planned if p["variant"]]
     assert {p["variant"] for p in variants} == set(battery.variants) and len(variants) == len(battery.variants)
     try:
-        from flapfoil.orchestrator.kinds.sensor import insert_sensor  # noqa: F401
+        from flapfoil.orchestrator.kinds import sensor
+        has_sensor_kind = hasattr(sensor, "insert_sensor")
     except ImportError:
+        has_sensor_kind = False
+    if not has_sensor_kind:
         skipped = [p for p in variants if "sensor" in p.get("skipped", "")]
         assert skipped and all(re.fullmatch(r"robustness variants need flapfoil\.orchestrator\.kinds\.sensor\."
                                             r"insert_sensor, which this flapfoil does not have", p["skipped"])

@@ -320,5 +320,9 @@ def apply_variant(data: dict, variant: Variant):
         except (ImportError, AttributeError):
             return None, (f"robustness variants need flapfoil.orchestrator.kinds.{module}.{func}, which this "
                           "flapfoil does not have")
-        out = insert(out, section.model_dump(exclude_none=True))
+        try:
+            out = insert(out, section.model_dump(exclude_unset=True, exclude_none=True))
+        except (ValueError, KeyError, TypeError) as err:  # ScenarioError is a ValueError
+            raise BatteryError(f"key 'variants': the {key} section {section.model_dump(exclude_unset=True)}: "
+                               f"{err}") from None
     return out, None

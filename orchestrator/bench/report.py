@@ -198,7 +198,8 @@ def _write_markdown(out, under_test, controllers, battery, results, response, pa
         ratio = _thrust_ratio(r, results)
         L.append("| " + " | ".join([
             r["controller"], case_label(r), r["summary"].get("status", "failed"), th,
-            _fmt(ratio, 3), _fmt(m.get("mean_actuator_power_W"), 3), _fmt(m.get("thrust_per_actuator_power_N_per_W"), 3),
+            _fmt(ratio, 3), _fmt(m.get("mean_actuator_power_W"), 3),
+            _fmt(m.get("thrust_per_actuator_power_N_per_W"), 3),
             _fmt(m.get("heave_reduction"), 3), _fmt(m.get("pitch_reduction"), 3),
             _fmt(m.get("roll_reduction"), 3) if "roll_reduction" in m or "roll_reduction" in r["missing"] else "-",
             _fmt(m.get("theta_limited_fraction"), 3), _fmt(m.get("stall_time_fraction"), 3),
