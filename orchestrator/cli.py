@@ -583,6 +583,10 @@ def build_parser():
     sw.add_argument("--quiet", action="store_true")
     sw.set_defaults(func=cmd_sweep)
 
+    from .bench import command as controller_bench
+
+    controller_bench.add_parser(sub)  # flapfoil controller test
+
     sc = sub.add_parser("scenario", help="scenario files").add_subparsers(dest="scenario_command", required=True)
     chk = sc.add_parser("check", help="validate a scenario without running it")
     chk.add_argument("file")

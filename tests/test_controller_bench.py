@@ -278,25 +278,24 @@ def test_the_controller_alone(bench):
     np.testing.assert_allclose(prop["roles"]["wing_vertical_velocity"]["gain"], 0.06, rtol=1e-9)
 
 
-def test_variant_cases_insert_the_units_or_say_why_not(bench):
+def test_variant_cases_insert_the_sensor_and_actuator_units(bench):
+    from flapfoil.orchestrator.scenario import scenario_from_dict
+
     battery = load_battery(bench["battery"])
     _, planned = command.plan(controller_from_arg("paper"), [], battery)
     variants = [p for p in planned if p["variant"]]
     assert {p["variant"] for p in variants} == set(battery.variants) and len(variants) == len(battery.variants)
-    try:
-        from flapfoil.orchestrator.kinds import sensor
-        has_sensor_kind = hasattr(sensor, "insert_sensor")
-    except ImportError:
-        has_sensor_kind = False
-    if not has_sensor_kind:
-        skipped = [p for p in variants if "sensor" in p.get("skipped", "")]
-        assert skipped and all(re.fullmatch(r"robustness variants need flapfoil\.orchestrator\.kinds\.sensor\."
-                                            r"insert_sensor, which this flapfoil does not have", p["skipped"])
-                               for p in skipped)
-    else:
-        noisy = next(p for p in variants if p["variant"] == "noisy_delayed_sensor")
-        nominal = next(p for p in planned if p["group"] == "irregular" and not p["variant"])
-        assert noisy["id"] != nominal["id"]
+    nominal = next(p for p in planned if p["group"] == "irregular" and not p["variant"])
+    for p in variants:
+        assert p["id"] != nominal["id"]
+        units = p["scenario"]["system"]["units"]
+        section = battery.variants[p["variant"]]
+        for key in ("sensor", "actuator"):
+            given = getattr(section, key)
+            assert (key in units) == (given is not None)
+            if given is not None:
+                assert units[key][key] == given.model_dump(exclude_unset=True, exclude_none=True)
+        scenario_from_dict(p["scenario"], p["variant"])  # a scenario the master takes
 
 
 def test_the_shipped_batteries_load():

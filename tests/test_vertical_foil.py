@@ -235,3 +235,18 @@ def test_a_controller_law_on_the_wrong_kind_of_unit_is_a_clear_scenario_error():
     # the vertical foil's own law is fine where it belongs
     assert load_scenario(scenarios / "vertical_foil_bow_quartering.yaml", []).system.units[
         "foil_controller"].controller.law == "anti_roll"
+
+
+def test_a_vertical_foil_with_dynamic_stall_is_refused_before_the_run():
+    """The VerticalFoil FMU has no dynamic stall model: the scenario check says so (it failed inside the FMU
+    at the first step before)."""
+    from pathlib import Path
+
+    from flapfoil.orchestrator.scenario import ScenarioError, check_against_hull, load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "vertical_foil_beam_sea.yaml"
+    scenario = load_scenario(path, ["wing.lift_model=naca0012_dynamic_stall"])
+    with pytest.raises(ScenarioError, match=r"lift_model' = 'naca0012_dynamic_stall': the VerticalFoil FMU has "
+                                            r"linear and naca0012_static lift"):
+        check_against_hull(scenario, "vf.yaml")
+    check_against_hull(load_scenario(path, ["wing.lift_model=naca0012_static"]), "vf.yaml")

@@ -20,6 +20,8 @@ from typing import Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from ..kinds.actuator import ActuatorSection, insert_actuator
+from ..kinds.sensor import SensorSection, insert_sensor
 from ..scenario import ScenarioError, _deep_merge, load_yaml
 
 #: the wing model of every case unless the battery says otherwise: NACA 0012 section data at the wing's
@@ -77,22 +79,6 @@ class Criteria(_Strict):
                                     "waves (for a negative reference: >= reference - (1 - ratio) |reference|)")
     limits_fraction_max: float = Field(default=0.05, ge=0, le=1, description="time at the angle or rate limit")
     stall_fraction_max: float = Field(default=0.1, ge=0, le=1, description="time stalled (dynamic stall model)")
-
-
-class SensorSection(_Strict):
-    noise_std: dict[str, float] = {}
-    noise_correlation_time: dict[str, float] = {}
-    bias: dict[str, float] = {}
-    delay_steps: int = Field(default=0, ge=0)
-    dropout: Optional[dict[str, Union[str, float]]] = None
-    stuck: Optional[dict[str, Union[str, float]]] = None
-    seed: Optional[int] = None
-
-
-class ActuatorSection(_Strict):
-    theta_max_deg: Optional[float] = Field(default=None, gt=0)
-    theta_rate_max_deg: Optional[float] = Field(default=None, gt=0)
-    time_constant: Optional[float] = Field(default=None, ge=0)
 
 
 class Variant(_Strict):
@@ -308,21 +294,15 @@ def case_scenario(battery: Battery, group: Group, sea: dict, controller) -> Opti
 
 
 def apply_variant(data: dict, variant: Variant):
-    """The case's scenario with the variant's sensor and actuator units inserted, or (None, why not)."""
+    """The case's scenario with the variant's sensor and actuator units inserted (orchestrator/kinds)."""
     out = copy.deepcopy(data)
-    for key, module, func in (("sensor", "sensor", "insert_sensor"), ("actuator", "actuator", "insert_actuator")):
+    for key, insert in (("sensor", insert_sensor), ("actuator", insert_actuator)):
         section = getattr(variant, key)
         if section is None:
             continue
-        try:
-            mod = __import__(f"flapfoil.orchestrator.kinds.{module}", fromlist=[func])
-            insert = getattr(mod, func)
-        except (ImportError, AttributeError):
-            return None, (f"robustness variants need flapfoil.orchestrator.kinds.{module}.{func}, which this "
-                          "flapfoil does not have")
         try:
             out = insert(out, section.model_dump(exclude_unset=True, exclude_none=True))
         except (ValueError, KeyError, TypeError) as err:  # ScenarioError is a ValueError
             raise BatteryError(f"key 'variants': the {key} section {section.model_dump(exclude_unset=True)}: "
                                f"{err}") from None
-    return out, None
+    return out

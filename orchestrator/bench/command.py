@@ -41,6 +41,10 @@ def add_parser(subparsers):
     where.add_argument("--scheduler", default=None, help="a Dask scheduler's address (tcp://host:8786)")
     t.add_argument("--out", default=None, help="output folder (default results/controller_test/NAME_BATTERY)")
     t.add_argument("--junit", default=None, help="JUnit XML file (default OUT/junit.xml)")
+    t.add_argument("--realtime", nargs="?", const=1.0, type=float, default=None, metavar="FACTOR",
+                   help="pace every case to the wall clock (hardware in the loop: a controller FMU that talks to a "
+                        "real PLC; with --workers 1), FACTOR simulated seconds a wall second (default 1); the "
+                        "report gives each case's overruns and step lateness")
     t.add_argument("--quiet", action="store_true", help="no progress display")
     t.set_defaults(func=run)  # the command line dispatches on args.func
     return p
@@ -67,10 +71,8 @@ def plan(under_test, against, battery):
             planned.append({**entry, "scenario": data, "id": case_id(data)})
             if c is under_test and any(t.takes(group.name, values) for t in battery.variants_on):
                 for name, variant in battery.variants.items():
-                    varied, why = apply_variant(data, variant)
-                    v = {**entry, "variant": name}
-                    planned.append({**v, "skipped": why} if varied is None
-                                   else {**v, "scenario": varied, "id": case_id(varied)})
+                    varied = apply_variant(data, variant)
+                    planned.append({**entry, "variant": name, "scenario": varied, "id": case_id(varied)})
     return controllers, planned
 
 
@@ -171,6 +173,14 @@ def run(args) -> int:
             against.insert(0, controller_from_arg(REFERENCE))
         battery = load_battery(args.battery)
         controllers, planned = plan(under_test, against, battery)
+        if args.realtime is not None:
+            if not args.realtime > 0:
+                raise BatteryError(f"--realtime {args.realtime:g}: expected a factor > 0 (simulated seconds a wall "
+                                   "second)")
+            for p in planned:
+                if "scenario" in p:
+                    p["scenario"].setdefault("simulation", {})["realtime"] = args.realtime
+                    p["id"] = case_id(p["scenario"])
         _check_scenarios(planned, battery)
         response = controller_response(under_test, battery, [c for c in controllers if not c.is_fmu])
     except (ControllerError, BatteryError, ResponseError) as err:

@@ -24,6 +24,12 @@ METRICS = {
     "added_resistance_change_N": ("N", "added resistance with the foil - without it (linear reference)"),
     "effective_power_saving_fraction": ("1", "effective power saving (linear reference)"),
 }
+#: the paced run's (--realtime): in the metrics of a case only when it was paced
+PACING = {
+    "step_overrun_fraction": ("1", "steps whose work ended after their wall-clock deadline (--realtime)"),
+    "step_lateness_p99_ms": ("ms", "99th percentile of how late a step ended after its deadline (--realtime)"),
+    "step_lateness_max_ms": ("ms", "the latest a step ended after its deadline (--realtime)"),
+}
 
 _REDUCTIONS = {"heave_reduction": ("heave_significant_m", "heave_significant_without_wing_m"),
                "pitch_reduction": ("pitch_significant_rad", "pitch_significant_without_wing_rad"),
@@ -71,6 +77,7 @@ def case_metrics(summary):
             values[key] = nums[0] - nums[1] if len(nums) == 2 else nums[0]
         else:
             missing[key] = note or "not computed for this system"
+    values.update({k: summary[k] for k in PACING if k in summary})
     return values, missing
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import METRICS
+from .metrics import METRICS, PACING
 
 CRITERIA_TEXT = {"stable": "no divergence (the run finishes with finite outputs)",
                  "thrust": "mean thrust against the paper law's on the same waves",
@@ -123,6 +123,10 @@ def _write_cases_nc(out, results, battery):
     for key, (unit, text) in METRICS.items():
         ds[key] = ("case", col(key))
         ds[key].attrs.update(units=unit, long_name=text, missing="NaN: the case's summary.json says why")
+    for key, (unit, text) in PACING.items():  # a paced battery (--realtime) only
+        if any(key in r["metrics"] for r in ran):
+            ds[key] = ("case", col(key))
+            ds[key].attrs.update(units=unit, long_name=text)
     ds.attrs.update(battery=battery.name, note="one entry per case and controller; a case shared by two "
                     "controllers (equal scenarios) appears under each")
     ds.to_netcdf(out / "cases.nc")

@@ -12,6 +12,9 @@ from .wing import WING_OPTION_CODES, Wing, wing_parameters
 VERTICAL_FOIL_FIXED = {"inflow": "relative", "lift_normal_to": "inflow", "dynamic_pressure": "inflow", "drag": "none",
                        "reynolds": None}
 
+#: the lift models the VerticalFoil FMU has (fmus/vertical_foil_slave.py)
+VERTICAL_FOIL_LIFT_MODELS = ("linear", "naca0012_static")
+
 RECORDED = ("sway_force", "heave_force", "roll_moment", "pitch_moment", "yaw_moment", "thrust", "lift",
             "drag", "angle_of_attack", "inflow_angle", "pivot_torque", "actuator_power",
             "foil_normal_velocity", "foil_normal_displacement", "incident_normal_velocity", "stalled")
@@ -36,7 +39,11 @@ class VerticalFoil(Wing):
         return vertical_foil_parameters(sim, unit.section)
 
     def check_against_ship(self, key, section, *, length, beam, draught, source):
-        """A vertical foil is not the bow wing: its span may be its height, its place anywhere on the hull."""
+        """A vertical foil is not the bow wing: its span may be its height, its place anywhere on the hull.
+        Its FMU has the linear and the static NACA 0012 lift only (no dynamic stall model at any dihedral)."""
+        if section.lift_model not in VERTICAL_FOIL_LIFT_MODELS:
+            raise ScenarioError(f"{source}: key '{key}.lift_model' = {section.lift_model!r}: the VerticalFoil FMU "
+                                f"has {' and '.join(VERTICAL_FOIL_LIFT_MODELS)} lift; expected one of those")
 
     def where(self, w):
         return f"x {w.x_position:g} m, depth {w.depth:g} m, dihedral {w.dihedral_deg:g} deg"
