@@ -68,7 +68,7 @@ def tiny_battery(folder):
 def args(controller, battery, out, **kw):
     return argparse.Namespace(controller=str(controller), battery=str(battery), against=kw.get("against", "paper"),
                               workers=None if kw.get("scheduler") else 1, scheduler=kw.get("scheduler"),
-                              out=str(out), junit=kw.get("junit"), quiet=True)
+                              out=str(out), junit=kw.get("junit"), quiet=True, realtime=kw.get("realtime"))
 
 
 @pytest.fixture(scope="module")

@@ -173,13 +173,14 @@ def run(args) -> int:
             against.insert(0, controller_from_arg(REFERENCE))
         battery = load_battery(args.battery)
         controllers, planned = plan(under_test, against, battery)
-        if args.realtime is not None:
-            if not args.realtime > 0:
-                raise BatteryError(f"--realtime {args.realtime:g}: expected a factor > 0 (simulated seconds a wall "
+        realtime = args.realtime
+        if realtime is not None:
+            if not realtime > 0:
+                raise BatteryError(f"--realtime {realtime:g}: expected a factor > 0 (simulated seconds a wall "
                                    "second)")
             for p in planned:
                 if "scenario" in p:
-                    p["scenario"].setdefault("simulation", {})["realtime"] = args.realtime
+                    p["scenario"].setdefault("simulation", {})["realtime"] = realtime
                     p["id"] = case_id(p["scenario"])
         _check_scenarios(planned, battery)
         response = controller_response(under_test, battery, [c for c in controllers if not c.is_fmu])
