@@ -118,7 +118,10 @@ def test_the_paper_law_passes_and_the_report_is_written(bench, scheduler, capsys
         assert (out / name).is_file(), name
     s = _summary(out)
     ran = [c for c in s["cases"] if "id" in c]
-    assert s["passed"] and len(ran) == 4 and all(c["passed"] for c in ran)
+    # four cases, and the battery's two robustness variants (a noisy, delayed sensor; a slower actuator) on its
+    # irregular one: a sensor or an actuator unit in the system
+    assert s["passed"] and len(ran) == 6 and all(c["passed"] for c in ran)
+    assert sorted(c["variant"] or "" for c in ran) == ["", "", "", "", "noisy_delayed_sensor", "slow_actuator"]
     suite = ET.parse(junit).getroot()
     # a testcase per case and criterion, and one per skipped variant case
     skipped = [c for c in s["cases"] if "skipped" in c]
@@ -128,7 +131,7 @@ def test_the_paper_law_passes_and_the_report_is_written(bench, scheduler, capsys
     import xarray as xr
 
     with xr.open_dataset(out / "cases.nc") as ds:
-        assert ds.sizes["case"] == 4
+        assert ds.sizes["case"] == 6
         assert ds["mean_thrust_N"].attrs["units"] == "N"
         assert ds["encounter_frequency_rad_s"].attrs["units"] == "rad/s"
         # the resistance balance is not computed for the dynamic-stall wing: NaN, and the reason is kept
@@ -148,11 +151,13 @@ def test_the_documented_pythonfmu_controller_passes_on_the_same_waves(bench, sch
                             scheduler=scheduler)) == 0
     s = _summary(out)
     mine = [c for c in s["cases"] if c["controller"] == "feathering_controller" and "id" in c]
-    paper = {json.dumps(c["values"], sort_keys=True): c for c in s["cases"] if c["controller"] == "paper"}
-    assert len(mine) == 3  # it reads heave and pitch rates: the oblique case is not for it
-    assert s["cases_run_now"] == 3  # the paper law's four cases were already there
-    for c in mine:
-        ref = paper[json.dumps(c["values"], sort_keys=True)]
+    paper = {(json.dumps(c["values"], sort_keys=True), c["variant"]): c for c in s["cases"]
+             if c["controller"] == "paper"}
+    # it reads heave and pitch rates: the oblique case is not for it; the two variants on the irregular case
+    assert len(mine) == 5 and sum(1 for c in mine if c["variant"]) == 2
+    assert s["cases_run_now"] == 5  # the paper law's six cases were already there
+    for c in mine:  # the paper law's numbers, the variants' too (the same noise: the sea's seed)
+        ref = paper[(json.dumps(c["values"], sort_keys=True), c["variant"])]
         assert c["id"] != ref["id"]
         assert c["metrics"]["mean_thrust_N"] == pytest.approx(ref["metrics"]["mean_thrust_N"], rel=1e-9)
         # the time at the limits, counted from the FMU's record, as the built-in controller counts it
