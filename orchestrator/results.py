@@ -150,7 +150,8 @@ def summarise(record, scenario, wing_arm=None, bare=None):
                 s["wing_vertical_significant_without_wing_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
         if not record.failed:
             try:
-                s.update(resistance_and_seakeeping(scenario, s, system, c, b))
+                s.update(resistance_and_seakeeping(scenario, s, system, c, b,
+                                                   record_step=float(np.median(np.diff(t)))))
             except Exception as err:  # a failing post-processing step must not lose the run's results
                 s["balance_note"] = f"not computed: {type(err).__name__}: {err}"
     return s
@@ -270,7 +271,13 @@ REFERENCE_BARE_HULL = ("added_resistance_without_wing_N", *REFERENCE_CRITERIA.va
 #: the keys :func:`resistance_and_seakeeping` may add (``flapfoil compare`` and the sweeps show them)
 BALANCE_KEYS = ("calm_water_resistance_N", "added_resistance_N", "added_resistance_without_wing_N",
                 "thrust_share_of_resistance", "effective_power_saving_fraction") \
-    + tuple(k for pair in CRITERIA.items() for k in pair)
+    + tuple(k for pair in CRITERIA.items() for k in pair) \
+    + ("transfer_function_coherence", "transfer_function_coherence_without_wing")
+COHERENCE_KEYS = BALANCE_KEYS[-2:]
+#: the keys the RAOs give; from the run's own transfer functions when it has them, and then the linear
+#: reference's under ``reference_`` + key (where it models the case) as a check
+RAO_KEYS = {"with": ("added_resistance_N", *REFERENCE_CRITERIA),
+            "without": ("added_resistance_without_wing_N", *REFERENCE_CRITERIA.values())}
 
 
 def reference_foils(scenario, system):
@@ -351,7 +358,7 @@ def run_criteria(c, b, x_r, length, bridge_x, g=9.80665):
     return out
 
 
-def resistance_and_seakeeping(scenario, summary, system=None, run=None, bare=None):
+def resistance_and_seakeeping(scenario, summary, system=None, run=None, bare=None, record_step=None):
     """The balance of resistance and the seakeeping criteria, with and without the foils, for the system that ran.
 
     From the run's own time series (``run``, ``bare``: the columns after the ramp, with and without the foils):
@@ -403,7 +410,7 @@ def resistance_and_seakeeping(scenario, summary, system=None, run=None, bare=Non
         # a hull FMU from elsewhere: ship.hull's database does not describe it
         missing.setdefault("the hull is not the built-in Hull (its resistance and RAOs are not in the database "
                            "of ship.hull)", []).extend(("calm_water_resistance_N", *REFERENCE_BARE_HULL,
-                                                        *REFERENCE_WITH_FOILS))
+                                                        *REFERENCE_WITH_FOILS, *COHERENCE_KEYS))
         return _finish(out, notes, missing)
     try:
         sections = load_sections(sections_path_for(name, db_path))
@@ -424,40 +431,62 @@ def resistance_and_seakeeping(scenario, summary, system=None, run=None, bare=Non
         if thrust is not None:
             out.update({k: v for k, v in balance(r_calm, 0.0, 0.0, thrust, power, U).items() if v is not None})
         notes.append("calm water")
+        missing.setdefault("calm water: no wave to estimate the run's transfer functions against",
+                           []).extend(COHERENCE_KEYS)
         return _finish(out, notes, missing)
 
     components = sea_components(scenario, L)
     off_heading = _head_seas(scenario.sea)
     foils, not_modelled = reference_foils(scenario, system) if off_heading is None else (None, off_heading)
     if off_heading is not None:
-        missing.setdefault(off_heading, []).extend(REFERENCE_BARE_HULL)
+        missing.setdefault(off_heading, []).extend((*REFERENCE_BARE_HULL, *COHERENCE_KEYS))
     if foils is None:
         missing.setdefault(not_modelled, []).extend(REFERENCE_WITH_FOILS)
     from flapfoil.models.coupled_frequency_domain import coupled_raos
     from flapfoil.models.seakeeping import response_amplitude_operators
 
-    raos = {}
+    reference = {}
     if off_heading is None:
-        raos["without"] = response_amplitude_operators(db, U, components.omega)
+        reference["without"] = response_amplitude_operators(db, U, components.omega)
         if foils:
             ref, meas = foils[0][2].angle_reference, foils[0][2].measures
-            raos["with"] = coupled_raos(db, [k.frequency_domain(w, sim) for k, w, _ in foils],
-                                        [c.feathering for _, _, c in foils],
-                                        components.omega, angle_reference=ref, measures=meas)
+            reference["with"] = coupled_raos(db, [k.frequency_domain(w, sim) for k, w, _ in foils],
+                                             [c.feathering for _, _, c in foils],
+                                             components.omega, angle_reference=ref, measures=meas)
         elif foils is not None:  # no foil: the bare hull is the system
-            raos["with"] = raos["without"]
+            reference["with"] = reference["without"]
+    estimated = {}
+    if off_heading is None:
+        step = record_step if record_step is not None else scenario.simulation.output_interval
+        estimated = _run_raos(out, notes, missing, step, run, bare, has_foils, components, U)
+    # each case from the run when it gave its transfer functions, else from the reference where it models it
+    raos = {case: estimated.get(case, reference.get(case)) for case in ("without", "with")
+            if case in estimated or case in reference}
+    kept = np.ones(components.omega.size, dtype=bool)
+    for est in estimated.values():
+        kept &= est.kept
+    sea = _components_subset(components, kept)
+    raos = {case: (r.raos if case in estimated else r).isel(omega=np.flatnonzero(kept)) for case, r in raos.items()}
+    checks = {case: r for case, r in reference.items() if case in estimated}  # the reference beside the run's
     if sections is not None:
-        r_aw = {case: mean_added_resistance_in_sea(sections, r, U, sim.x_r, components) for case, r in raos.items()}
+        r_aw = {case: mean_added_resistance_in_sea(sections, r, U, sim.x_r, sea) for case, r in raos.items()}
+        for case, r in checks.items():
+            out["reference_" + RAO_KEYS[case][0]] = mean_added_resistance_in_sea(sections, r, U, sim.x_r,
+                                                                                components)
         if "without" in r_aw:
             out["added_resistance_without_wing_N"] = r_aw["without"]
         if "with" in r_aw:
             out["added_resistance_N"] = r_aw["with"]
-            if thrust is not None:
+            if thrust is not None and "without" in r_aw:
                 b = balance(r_calm, r_aw["without"], r_aw["with"], thrust, power, U)
                 out.update({k: v for k, v in b.items() if v is not None})
                 if b.get("effective_power_saving_fraction") is not None:
-                    _saving_over_methods(out, notes, scenario, sections, raos, U, sim.x_r, components, r_calm,
+                    _saving_over_methods(out, notes, scenario, sections, raos, U, sim.x_r, sea, r_calm,
                                          thrust, power)
+                if len(checks) == 2 and b.get("effective_power_saving_fraction") is not None:
+                    out["reference_effective_power_saving_fraction"] = balance(
+                        r_calm, out["reference_added_resistance_without_wing_N"],
+                        out["reference_added_resistance_N"], thrust, power, U)["effective_power_saving_fraction"]
     else:
         missing.setdefault("no sections file for the hull", []).extend(
             ("added_resistance_N", "added_resistance_without_wing_N", "thrust_share_of_resistance",
@@ -469,16 +498,91 @@ def resistance_and_seakeeping(scenario, summary, system=None, run=None, bare=Non
             cb = particulars.block_coefficient if particulars is not None else 0.68
             freeboard = minimum_bow_height_icll1966(L, cb)
         out["freeboard_fp_m"] = freeboard
-        for case, r in raos.items():
-            crit = seakeeping_criteria(r.heave.values, r.pitch.values, components, U, L, T, freeboard,
-                                       x_r=sim.x_r, bridge_x=scenario.seakeeping.bridge_x)
-            for with_key, without_key in REFERENCE_CRITERIA.items():
-                out[with_key if case == "with" else without_key] = crit[with_key]
-        whose = (f"with {len(foils)} wing{'s' if len(foils) > 1 else ''} under the paper's law and without"
-                 if foils else "of the bare hull" + (" only" if foils is None else ""))
-        notes.append(f"linear theory: Gerritsma-Beukelman R_aw and Ochi slamming, deck wetness on frequency-domain "
-                     f"RAOs {whose}")
+        for prefix, source, waves in (("", raos, sea), ("reference_", checks, components)):
+            for case, r in source.items():
+                crit = seakeeping_criteria(r.heave.values, r.pitch.values, waves, U, L, T, freeboard,
+                                           x_r=sim.x_r, bridge_x=scenario.seakeeping.bridge_x)
+                for with_key, without_key in REFERENCE_CRITERIA.items():
+                    out[prefix + (with_key if case == "with" else without_key)] = crit[with_key]
+        by_reference = [case for case in raos if case not in estimated]
+        if by_reference:
+            if "with" not in by_reference:
+                whose = "of the bare hull"
+            elif foils:
+                whose = f"with {len(foils)} wing{'s' if len(foils) > 1 else ''} under the paper's law and without"
+            else:
+                whose = "of the bare hull" + (" only" if foils is None else "")
+            notes.append(f"linear theory: Gerritsma-Beukelman R_aw and Ochi slamming, deck wetness on "
+                         f"frequency-domain RAOs {whose}")
     return _finish(out, notes, missing)
+
+
+def _components_subset(components, kept):
+    """The sea's components where ``kept`` (the run's transfer functions are trusted there)."""
+    from flapfoil.models.waves import WaveComponents
+
+    if kept.all():
+        return components
+    heading = components.heading_deg if np.ndim(components.heading_deg) == 0 else components.heading_deg[kept]
+    return WaveComponents(components.omega[kept], components.amplitude[kept], components.phase[kept],
+                          components.delta_omega[kept], components.ramp_duration, heading)
+
+
+def _run_raos(out, notes, missing, step, run, bare, has_foils, components, speed):
+    """{case: RunTransferFunctions} of the run (``with``; also ``without`` when it has no foil) and of the run
+    without the foils (``without``), estimated cross-spectrally against the recorded wave at midship; the mean
+    coherences into ``out``, the method into ``notes``; what could not be estimated into ``missing``."""
+    import time
+
+    from flapfoil.models import run_transfer_functions as rtf
+
+    keys = dict(zip(("with", "without"), COHERENCE_KEYS))
+    records = {}
+    if run is not None:
+        records["with"] = run
+        if not has_foils:
+            records["without"] = run  # no foil: the run is the bare hull, its own "without" case
+    if has_foils and bare is not None:
+        records["without"] = bare
+    if not records:
+        missing.setdefault("no run time series", []).extend(keys.values())
+        return {}
+    eta = run.get("wave_elevation") if run is not None else None
+    if eta is None:
+        missing.setdefault("the hull recorded no wave_elevation to estimate the run's transfer functions "
+                           "against", []).extend(keys.values())
+        return {}
+    started, estimated = time.perf_counter(), {}
+    for case, cols in records.items():
+        if "heave" not in cols or "pitch" not in cols:
+            missing.setdefault("the hull's heave and pitch were not recorded", []).append(keys[case])
+            continue
+        try:
+            estimated[case] = (estimated["with"] if cols is run and "with" in estimated else
+                               rtf.run_transfer_functions(eta, cols["heave"][:eta.size], cols["pitch"][:eta.size],
+                                                          step, components, speed))
+        except ValueError as err:
+            missing.setdefault(f"no transfer functions from the run: {err}", []).extend(keys.values())
+            return {}
+    if "without" not in estimated:
+        missing.setdefault("no run without the foils (simulation.compare_without_wing is off)", []).append(
+            keys["without"])
+    a2 = components.amplitude ** 2
+    for case, est in estimated.items():
+        out[keys[case]] = est.mean_coherence(a2)
+    kept = np.logical_and.reduce([e.kept for e in estimated.values()])
+    est = next(iter(estimated.values()))
+    cases = " and ".join(("with the foils" if c == "with" and has_foils else "without" if c == "without" and has_foils
+                          else "of the run") for c in estimated)
+    cases = "of the run" if not has_foils else cases
+    notes.append(
+        f"added resistance (Gerritsma-Beukelman) and slamming, deck wetness (Ochi): from the run's transfer "
+        f"functions {cases}, cross-spectral against the wave at midship (Welch, {est.segment_s:g} s segments, "
+        f"{est.averages} averages), coherence >= {rtf.COHERENCE_FLOOR:g} over "
+        f"{100 * float(np.sum(a2[kept]) / np.sum(a2)):.1f} % of the sea's variance (components below it left out; "
+        f"mean coherence in transfer_function_coherence); the linear reference's, where it models the case, "
+        f"under reference_*; estimated in {time.perf_counter() - started:.2f} s")
+    return estimated
 
 
 def _saving_over_methods(out, notes, scenario, sections, raos, U, x_r, components, r_calm, thrust, power):
