@@ -13,8 +13,8 @@ wetness) take, read at the encounter frequency of each of the sea's components. 
 coherence of heave or pitch is below :data:`COHERENCE_FLOOR` are left out of the sums (their share of the
 sea's variance is reported), since there the response is not the wave's linear image.
 
-Welch's segments: 50 % overlap, Hann window; the segment is the record / :data:`SEGMENTS_PER_RECORD` rounded
-down to a power of two samples and at most :data:`LONGEST_SEGMENT_S`, so at least ~ 2 x 8 - 1 averages keep
+Welch's segments: 50 % overlap, Hann window; the segment is the record / :data:`SEGMENTS_PER_RECORD` and at most
+:data:`LONGEST_SEGMENT_S`, so at least ~ 2 x 8 - 1 averages keep
 the coherence's own bias (~ 1 / averages) small.  A record whose segments cannot resolve the sea (bin width
 above :data:`RESOLUTION_OF_PEAK` of the encounter peak frequency) is refused with the reason.
 """
@@ -61,7 +61,7 @@ def segment_samples(n, dt, peak_encounter_omega):
     if longest < 16:
         raise ValueError(f"the record after the ramp is {n * dt:g} s: too short for {SEGMENTS_PER_RECORD} "
                          "Welch segments")
-    nperseg = 1 << int(math.floor(math.log2(longest)))
+    nperseg = longest
     bin_width = 2 * math.pi / (nperseg * dt)
     if bin_width > RESOLUTION_OF_PEAK * peak_encounter_omega:
         need = SEGMENTS_PER_RECORD * 2 * math.pi / (RESOLUTION_OF_PEAK * peak_encounter_omega)

@@ -468,6 +468,8 @@ def resistance_and_seakeeping(scenario, summary, system=None, run=None, bare=Non
     sea = _components_subset(components, kept)
     raos = {case: (r.raos if case in estimated else r).isel(omega=np.flatnonzero(kept)) for case, r in raos.items()}
     checks = {case: r for case, r in reference.items() if case in estimated}  # the reference beside the run's
+    if "with" in estimated and foils is None and off_heading is None:
+        notes.append(f"no linear reference with the foils to check them against: {not_modelled}")
     if sections is not None:
         r_aw = {case: mean_added_resistance_in_sea(sections, r, U, sim.x_r, sea) for case, r in raos.items()}
         for case, r in checks.items():

@@ -1,0 +1,172 @@
+"""The balance from the run itself: the hull's transfer functions estimated cross-spectrally from the run's own
+time series (models/run_transfer_functions.py), and the added resistance and criteria on them for every system."""
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flapfoil.models import run_transfer_functions as rtf
+from flapfoil.models.waves import SeaState
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+#: after the 20 s ramp, enough record for Welch segments that resolve the paper's sea (rtf.segment_samples)
+SHORT = ["simulation.duration=720", "output.plots=false"]
+RUN_KEYS = ("added_resistance_N", "added_resistance_without_wing_N", "slamming_probability",
+            "slamming_probability_without_wing", "deck_wetness_probability", "deck_wetness_probability_without_wing",
+            "transfer_function_coherence", "transfer_function_coherence_without_wing", "thrust_share_of_resistance",
+            "effective_power_saving_fraction")
+
+
+@pytest.fixture()
+def fmu_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+
+
+def _sea(speed):
+    return SeaState.from_parameters("jonswap", 2.0, 11.0, 3.3, 200, 3, 0.0).components()
+
+
+def _record(components, speed, h, dt, duration, noise=0.0, seed=0):
+    """eta at midship and x = Re sum a H(w_e) e^{i(w_e t + phase)} (+ white noise of std ``noise``)."""
+    t = np.arange(0.0, duration, dt)
+    we = components.encounter_frequency(speed)
+    phase = np.outer(t, we) + components.phase
+    eta = (components.amplitude * np.cos(phase)).sum(axis=1)
+    x = (components.amplitude * np.abs(h(we)) * np.cos(phase + np.angle(h(we)))).sum(axis=1)
+    return eta, x + noise * np.random.default_rng(seed).standard_normal(t.size)
+
+
+def _oscillator(we, wn=1.2, zeta=0.15):
+    return wn**2 / (wn**2 - we**2 + 2j * zeta * wn * we)
+
+
+def test_the_estimate_recovers_a_known_linear_response_with_its_phase():
+    speed, dt = 5.45, 0.25
+    comps = _sea(speed)
+    eta, heave = _record(comps, speed, _oscillator, dt, 10800.0)
+    _, pitch = _record(comps, speed, lambda w: 0.05j * w * _oscillator(w, 0.9, 0.2), dt, 10800.0)
+    est = rtf.run_transfer_functions(eta, heave, pitch, dt, comps, speed)
+    we = comps.encounter_frequency(speed)
+    a2 = comps.amplitude**2
+    for name, h in (("heave", _oscillator(we)), ("pitch", 0.05j * we * _oscillator(we, 0.9, 0.2))):
+        err = np.sqrt(np.sum(a2 * np.abs(est.raos[name].values - h) ** 2) / np.sum(a2 * np.abs(h) ** 2))
+        assert err < 0.01, (name, err)
+        assert est.mean_coherence(a2) > 0.99
+    assert est.variance_kept > 0.99 and est.segment_s == 1024.0 and est.averages >= 15
+
+
+def test_the_coherence_is_the_share_of_the_response_linear_in_the_wave():
+    # white noise of three times the response's linear part's std: gamma^2 = S_lin / (S_lin + S_noise) is
+    # below 1, and below the floor where the noise dominates (the spectrum's tails): left out of the sums
+    speed, dt = 5.45, 0.25
+    comps = _sea(speed)
+    eta, clean = _record(comps, speed, _oscillator, dt, 10800.0)
+    _, noisy = _record(comps, speed, _oscillator, dt, 10800.0, noise=3 * float(np.std(clean)))
+    est = rtf.run_transfer_functions(eta, noisy, clean, dt, comps, speed)
+    a2 = comps.amplitude**2
+    clean_est = rtf.run_transfer_functions(eta, clean, clean, dt, comps, speed)
+    assert clean_est.mean_coherence(a2) > 0.999 and est.mean_coherence(a2) < 0.95
+    assert est.variance_kept < 0.95 * clean_est.variance_kept
+    # the linear part itself is still found where it is kept (the noise is not correlated with the wave), to
+    # the estimate's random error, sqrt(1 - g2) / (g sqrt(2 n_averages)) ~ 0.11 at the floor with 20 averages
+    h = _oscillator(comps.encounter_frequency(speed))[est.kept]
+    err = np.sqrt(np.sum(a2[est.kept] * np.abs(est.raos.heave.values[est.kept] - h) ** 2)
+                  / np.sum(a2[est.kept] * np.abs(h) ** 2))
+    assert err < 0.2, err
+
+
+def test_a_record_too_short_for_the_sea_is_refused_with_its_length():
+    speed, dt = 5.45, 0.05
+    comps = _sea(speed)
+    eta, x = _record(comps, speed, _oscillator, dt, 300.0)
+    with pytest.raises(ValueError, match=r"record after the ramp is 300 s.*needs about \d+ s"):
+        rtf.run_transfer_functions(eta, x, x, dt, comps, speed)
+    with pytest.raises(ValueError, match="wave elevation is constant"):
+        rtf.run_transfer_functions(np.zeros(x.size), x, x, dt, comps, speed)
+
+
+def test_small_waves_the_runs_added_resistance_is_the_references_within_5_percent(fmu_cache):
+    """Hs 0.5 m, linear lift, the paper's law: the co-simulation is linear, so the balance from its transfer
+    functions is the frequency-domain reference's (the issue's criterion: 5 %).  Measured: -2 % at 1200 s (128 s
+    Welch segments, the bias of their resolution), -0.6 % at 3 h (1024 s segments)."""
+    from flapfoil.orchestrator.run import run_scenario
+    from flapfoil.orchestrator.scenario import load_scenario
+
+    scenario = load_scenario(SCENARIOS / "small_waves_linear.yaml", ["simulation.duration=1200", "output.plots=false"])
+    s = run_scenario(scenario, write=False)[0]
+    assert s["status"] == "ok"
+    for key in ("added_resistance_N", "added_resistance_without_wing_N"):
+        assert s[key] == pytest.approx(s["reference_" + key], rel=0.05), key
+    assert s["effective_power_saving_fraction"] == pytest.approx(s["reference_effective_power_saving_fraction"],
+                                                                 rel=0.05)
+    assert s["transfer_function_coherence"] > 0.98 and s["transfer_function_coherence_without_wing"] > 0.98
+    assert s["added_resistance_N"] < s["added_resistance_without_wing_N"]
+    assert "from the run's transfer functions with the foils and without, cross-spectral" in s["balance_note"]
+    assert "coherence >= 0.8 over" in s["balance_note"]
+    by = s["effective_power_saving_by_method"]
+    assert by["gerritsma_beukelman"] == s["effective_power_saving_fraction"]
+    assert s["effective_power_saving_range"] == [min(by.values()), max(by.values())]
+
+
+def _run(name, sets=SHORT, data=None):
+    from flapfoil.orchestrator.run import run_scenario
+    from flapfoil.orchestrator.scenario import load_scenario, scenario_from_dict
+
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml", sets)
+    if data is not None:
+        scenario = scenario_from_dict(data(scenario.model_dump(mode="json")))
+    s = run_scenario(scenario, write=False)[0]
+    assert s["status"] == "ok", s.get("reason")
+    return s
+
+
+def _has_the_runs_balance(s):
+    for k in RUN_KEYS:
+        assert isinstance(s.get(k), float) and math.isfinite(s[k]), (k, s.get(k), s["balance_note"])
+    assert "from the run's transfer functions" in s["balance_note"]
+    assert 0.0 <= s["transfer_function_coherence"] <= 1.0
+
+
+@pytest.mark.parametrize("name", ["two_foils_10p6kn", "paper_ss5_10p6kn_dynamic_stall", "state_feedback"])
+def test_every_head_sea_system_gets_its_own_balance(fmu_cache, name):
+    s = _run(name)
+    _has_the_runs_balance(s)
+    # the linear reference is a check only where it models the system (two horizontal wings, linear lift,
+    # the paper's law); NACA 0012 with (dynamic) stall or another law: no reference keys, and the note says why
+    assert ("reference_added_resistance_N" in s) == (name == "two_foils_10p6kn"), name
+    assert "reference_added_resistance_without_wing_N" in s
+    if name != "two_foils_10p6kn":
+        assert "no linear reference with the foils to check them against: wing" in s["balance_note"]
+
+
+def test_a_foreign_controller_fmu_gets_its_own_balance(fmu_cache, tmp_path):
+    if shutil.which("gcc") is None:
+        pytest.skip("the C controller needs gcc")
+    from test_summary_keys import build_c_controller
+
+    from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
+
+    base = load_scenario(SCENARIOS / "paper_ss5_10p6kn.yaml", SHORT)
+    arm = base.wing.x_position - check_against_hull(base).rotation_centre[0]
+    fmu = build_c_controller(tmp_path / "c")
+
+    def with_fmu(data):
+        data["controller"]["fmu"] = {"path": str(fmu), "parameters": {"w": 0.5, "arm": arm},
+                                     "variables": {"theta": "theta_cmd", "heave_velocity": "hv",
+                                                   "pitch_velocity": "pv", "speed": "U"}}
+        return data
+
+    s = _run("paper_ss5_10p6kn", data=with_fmu)
+    _has_the_runs_balance(s)
+    assert "reference_added_resistance_N" not in s  # the reference knows nothing of a foreign FMU
+    assert "the reference models the built-in paper law only" in s["balance_note"]
+
+
+def test_oblique_seas_leave_the_added_resistance_out_and_say_why(fmu_cache):
+    s = _run("vertical_foil_bow_quartering", ["simulation.duration=60", "output.plots=false"])
+    for k in RUN_KEYS[:8]:
+        assert k not in s and k in s["balance_note"], k
+    assert "from 150 deg" in s["balance_note"]
