@@ -79,6 +79,13 @@ def summary_headline(summary):
                  if ci is not None else f"mean thrust {thrust / 1e3:.3g} kN (no 95 % interval: fewer than two "
                                         f"statistics windows after the ramp)")
         line2 += f", {s['mean_thrust_kp']:.0f} kp" if s.get("mean_thrust_kp") is not None else ""
+        saving = s.get("effective_power_saving_fraction")
+        if saving is not None:
+            line2 += f"; power saving {100 * saving:.1f} %"
+            spread = s.get("effective_power_saving_range")
+            if spread:
+                line2 += (f" ({100 * spread[0]:.1f} to {100 * spread[1]:.1f} % over the added-resistance "
+                          "methods)")
     motions = []
     for name, key, without, unit, digits in (
             ("roll", "roll_significant_deg", "roll_significant_without_wing_deg", "deg", 2),

@@ -170,3 +170,17 @@ def test_oblique_seas_leave_the_added_resistance_out_and_say_why(fmu_cache):
     for k in RUN_KEYS[:8]:
         assert k not in s and k in s["balance_note"], k
     assert "from 150 deg" in s["balance_note"]
+
+
+def test_the_console_headline_shows_the_saving_and_its_range_over_the_methods():
+    from flapfoil.orchestrator.console import summary_headline
+
+    s = {"scenario": "x", "status": "ok", "mean_thrust_N": 9430.0, "mean_thrust_kp": 961.6,
+         "mean_thrust_ci95_N": 120.0, "statistics_windows": 179, "effective_power_saving_fraction": 0.3181,
+         "effective_power_saving_range": [0.2852, 0.3181]}
+    line = summary_headline(s)[1]
+    assert line.endswith("; power saving 31.8 % (28.5 to 31.8 % over the added-resistance methods)"), line
+    del s["effective_power_saving_range"]
+    assert summary_headline(s)[1].endswith("; power saving 31.8 %")
+    del s["effective_power_saving_fraction"]
+    assert "saving" not in summary_headline(s)[1]
