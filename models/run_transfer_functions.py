@@ -16,7 +16,8 @@ sea's variance is reported), since there the response is not the wave's linear i
 Welch's segments: 50 % overlap, Hann window; the segment is the record / :data:`SEGMENTS_PER_RECORD` and at most
 :data:`LONGEST_SEGMENT_S`, so at least ~ 2 x 8 - 1 averages keep
 the coherence's own bias (~ 1 / averages) small.  A record whose segments cannot resolve the sea (bin width
-above :data:`RESOLUTION_OF_PEAK` of the encounter peak frequency) is refused with the reason.
+above :data:`RESOLUTION_OF_PEAK` of the encounter peak frequency; a quarter of it for a regular wave) is
+refused with the reason.
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ SEGMENTS_PER_RECORD = 8
 LONGEST_SEGMENT_S = 1024.0
 #: the bin width 2 pi / T_segment may be at most this fraction of the encounter peak frequency
 RESOLUTION_OF_PEAK = 0.1
+#: a regular wave is one line, exact at any resolution: a segment need only hold four of its periods
+RESOLUTION_OF_REGULAR_WAVE = 0.25
 
 
 @dataclass
@@ -55,17 +58,18 @@ class RunTransferFunctions:
         return float(np.mean([np.sum(w * g) / np.sum(w) for g in self.coherence.values()]))
 
 
-def segment_samples(n, dt, peak_encounter_omega):
+def segment_samples(n, dt, peak_encounter_omega, resolution=RESOLUTION_OF_PEAK):
     """Welch segment length [samples] for a record of n samples at step dt, or raise ValueError saying why."""
     longest = min(n // SEGMENTS_PER_RECORD, int(LONGEST_SEGMENT_S / dt))
+    record = (n - 1) * dt
     if longest < 16:
-        raise ValueError(f"the record after the ramp is {n * dt:g} s: too short for {SEGMENTS_PER_RECORD} "
+        raise ValueError(f"the record after the ramp is {record:g} s: too short for {SEGMENTS_PER_RECORD} "
                          "Welch segments")
     nperseg = longest
     bin_width = 2 * math.pi / (nperseg * dt)
-    if bin_width > RESOLUTION_OF_PEAK * peak_encounter_omega:
-        need = SEGMENTS_PER_RECORD * 2 * math.pi / (RESOLUTION_OF_PEAK * peak_encounter_omega)
-        raise ValueError(f"the record after the ramp is {n * dt:g} s: its Welch bins ({bin_width:.3g} rad/s) do "
+    if bin_width > resolution * peak_encounter_omega:
+        need = SEGMENTS_PER_RECORD * 2 * math.pi / (resolution * peak_encounter_omega)
+        raise ValueError(f"the record after the ramp is {record:g} s: its Welch bins ({bin_width:.3g} rad/s) do "
                          f"not resolve the sea (encounter peak {peak_encounter_omega:.3g} rad/s); it needs about "
                          f"{need:.0f} s")
     return nperseg
@@ -99,7 +103,8 @@ def run_transfer_functions(wave_elevation, heave, pitch, dt, components, speed) 
     omega = np.asarray(components.omega, dtype=float)
     we = components.encounter_frequency(speed)
     a2 = np.asarray(components.amplitude, dtype=float) ** 2
-    nperseg = segment_samples(eta.size, dt, float(we[np.argmax(a2)]))
+    nperseg = segment_samples(eta.size, dt, float(we[np.argmax(a2)]),
+                              RESOLUTION_OF_PEAK if omega.size > 1 else RESOLUTION_OF_REGULAR_WAVE)
     w_bins, h, g2, _ = spectral_estimate(eta, {"heave": heave, "pitch": pitch}, dt, nperseg)
     at = {n: np.interp(we, w_bins, v.real) + 1j * np.interp(we, w_bins, v.imag) for n, v in h.items()}
     coherence = {n: np.clip(np.interp(we, w_bins, v), 0.0, 1.0) for n, v in g2.items()}

@@ -271,9 +271,9 @@ REFERENCE_BARE_HULL = ("added_resistance_without_wing_N", *REFERENCE_CRITERIA.va
 #: the keys :func:`resistance_and_seakeeping` may add (``flapfoil compare`` and the sweeps show them)
 BALANCE_KEYS = ("calm_water_resistance_N", "added_resistance_N", "added_resistance_without_wing_N",
                 "thrust_share_of_resistance", "effective_power_saving_fraction") \
-    + tuple(k for pair in CRITERIA.items() for k in pair) \
-    + ("transfer_function_coherence", "transfer_function_coherence_without_wing")
-COHERENCE_KEYS = BALANCE_KEYS[-2:]
+    + tuple(k for pair in CRITERIA.items() for k in pair)
+#: the variance-weighted mean coherence of the run's transfer functions (heave and pitch), with and without
+COHERENCE_KEYS = ("transfer_function_coherence", "transfer_function_coherence_without_wing")
 #: the keys the RAOs give; from the run's own transfer functions when it has them, and then the linear
 #: reference's under ``reference_`` + key (where it models the case) as a check
 RAO_KEYS = {"with": ("added_resistance_N", *REFERENCE_CRITERIA),

@@ -81,7 +81,7 @@ def test_the_coherence_is_the_share_of_the_response_linear_in_the_wave():
 def test_a_record_too_short_for_the_sea_is_refused_with_its_length():
     speed, dt = 5.45, 0.05
     comps = _sea(speed)
-    eta, x = _record(comps, speed, _oscillator, dt, 300.0)
+    eta, x = _record(comps, speed, _oscillator, dt, 300.0 + dt / 2)
     with pytest.raises(ValueError, match=r"record after the ramp is 300 s.*needs about \d+ s"):
         rtf.run_transfer_functions(eta, x, x, dt, comps, speed)
     with pytest.raises(ValueError, match="wave elevation is constant"):

@@ -3,6 +3,9 @@
 A key is computed for that system or left out with ``balance_note`` naming it; never copied from the bow wing in
 head seas, never 0 for "unknown".  The run's own criteria are checked against the run's own time series
 (recorded at every macro step here) to a relative 1e-9: the same numbers by another path in the same process.
+At 60 s the record after the ramp is too short for the run's own transfer functions (tests/test_run_balance.py
+runs each system kind long enough for them), so the RAO keys here are the linear reference's, where it models
+the system, and the note says why the run's are not there.
 """
 
 import json
@@ -15,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flapfoil.orchestrator.results import BALANCE_KEYS, RUN_CRITERIA
+from flapfoil.orchestrator.results import BALANCE_KEYS, COHERENCE_KEYS, RUN_CRITERIA
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
@@ -140,6 +143,9 @@ def test_the_linear_reference_keys_only_for_the_systems_it_models(runs):
         assert ("added_resistance_without_wing_N" in s) == head_seas, name
         if not head_seas:
             assert f"from {scenario.sea.heading_deg:g} deg" in s["balance_note"], name
+        elif scenario.sea.kind != "calm":
+            assert "no transfer functions from the run: the record after the ramp is " in s["balance_note"], name
+            assert "reference_added_resistance_N" not in s, name  # the reference is a check beside the run's only
     # two foils: the reference of both wings, which the bow wing alone is not
     scenario = runs["two_foils_10p6kn"][0]
     db = check_against_hull(scenario)
@@ -159,7 +165,7 @@ def test_the_linear_reference_keys_only_for_the_systems_it_models(runs):
 
 def test_keys_left_out_are_named_in_the_balance_note(runs):
     for name, (_, s, _) in runs.items():
-        for k in BALANCE_KEYS:
+        for k in BALANCE_KEYS + COHERENCE_KEYS:
             if k not in s:
                 assert k in s["balance_note"], (name, k, s["balance_note"])
             else:
