@@ -4,7 +4,8 @@ Definitions (docs/hull_pipeline.md, "The balance"):
 
     R_calm         calm-water resistance, Holtrop-Mennen (1984 version by default)
     R_aw           mean added resistance in the sea, 2 int S(w) R_aw(w)/zeta_a^2 dw (Gerritsma-Beukelman),
-                   from the frequency-domain RAOs without and with the foil (linear lift, the paper's law)
+                   on the RAOs without and with the foil: the run's own transfer functions
+                   (run_transfer_functions.py), or the frequency-domain reference's (linear lift, the paper's law)
     thrust share   T / (R_calm + R_aw,with)
     saving         (T + R_aw,without - R_aw,with - P_actuator/U) / (R_calm + R_aw,without)
 

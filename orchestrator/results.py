@@ -363,10 +363,12 @@ def resistance_and_seakeeping(scenario, summary, system=None, run=None, bare=Non
 
     From the run's own time series (``run``, ``bare``: the columns after the ramp, with and without the foils):
     the RMS pitch and the vertical accelerations at the bow and the bridge, for every system.
-    Calm water: Holtrop-Mennen 1984, for every system.  Linear theory (Gerritsma-Beukelman added resistance,
-    Ochi slamming and deck wetness on the frequency-domain RAOs in the scenario's own sea components): for the
-    bare hull in long-crested head seas, and with the foils only for the systems :func:`reference_foils`
-    models (with the foils: the coupled linear reference of those wings and their paper laws).  The thrust
+    Calm water: Holtrop-Mennen 1984, for every system.  In long-crested head seas, Gerritsma-Beukelman's
+    added resistance and Ochi's slamming and deck wetness in the scenario's own sea components, on the RAOs of
+    the run itself (its heave and pitch against the recorded wave, cross-spectral: :func:`_run_raos`), with and
+    without the foils; where the record is too short for them, on the frequency-domain RAOs of the bare hull
+    and of the systems :func:`reference_foils` models.  The reference's numbers, where it models the system,
+    are also given under ``reference_`` + key beside the run's (a check).  The thrust
     and actuator power come from the co-simulation (``summary``).  A key that cannot be computed for this
     system is left out, and ``balance_note`` says why.  Definitions: models/resistance_balance.py and
     docs/hull_pipeline.md.
@@ -574,9 +576,8 @@ def _run_raos(out, notes, missing, step, run, bare, has_foils, components, speed
         out[keys[case]] = est.mean_coherence(a2)
     kept = np.logical_and.reduce([e.kept for e in estimated.values()])
     est = next(iter(estimated.values()))
-    cases = " and ".join(("with the foils" if c == "with" and has_foils else "without" if c == "without" and has_foils
-                          else "of the run") for c in estimated)
-    cases = "of the run" if not has_foils else cases
+    cases = (" and ".join({"with": "with the foils", "without": "without"}[c] for c in estimated) if has_foils
+             else "of the run")
     notes.append(
         f"added resistance (Gerritsma-Beukelman) and slamming, deck wetness (Ochi): from the run's transfer "
         f"functions {cases}, cross-spectral against the wave at midship (Welch, {est.segment_s:g} s segments, "
