@@ -584,7 +584,8 @@ def _run_raos(out, notes, missing, step, run, bare, has_foils, components, speed
         f"{est.averages} averages), coherence >= {rtf.COHERENCE_FLOOR:g} over "
         f"{100 * float(np.sum(a2[kept]) / np.sum(a2)):.1f} % of the sea's variance (components below it left out; "
         f"mean coherence in transfer_function_coherence); the linear reference's, where it models the case, "
-        f"under reference_*; estimated in {time.perf_counter() - started:.2f} s")
+        f"under reference_*")
+    out["transfer_function_wall_time_s"] = time.perf_counter() - started  # what the estimation adds to the run
     return estimated
 
 

@@ -128,6 +128,7 @@ def _has_the_runs_balance(s):
         assert isinstance(s.get(k), float) and math.isfinite(s[k]), (k, s.get(k), s["balance_note"])
     assert "from the run's transfer functions" in s["balance_note"]
     assert 0.0 <= s["transfer_function_coherence"] <= 1.0
+    assert 0.0 < s["transfer_function_wall_time_s"] < s["wall_time_s"]
 
 
 @pytest.mark.parametrize("name", ["two_foils_10p6kn", "paper_ss5_10p6kn_dynamic_stall", "state_feedback"])
