@@ -48,6 +48,8 @@ def annual_mean_saving(ds, states):
     for kn in speeds:
         sub = ds if kn is None else ds.sel(ship__speed_kn=kn)
         num = den = energy_saved = energy = 0.0
+        low = high = 0.0  # the same mean of each case's lowest and highest saving over the R_aw methods
+        banded = "effective_power_saving_min_over_methods" in sub and "effective_power_saving_max_over_methods" in sub
         used = []
         for s in states:
             try:
@@ -60,11 +62,17 @@ def annual_mean_saving(ds, states):
                 continue
             num += s["probability"] * f
             den += s["probability"]
+            if banded:
+                lo, hi = (float(cell[f"effective_power_saving_{m}_over_methods"]) for m in ("min", "max"))
+                banded = np.isfinite(lo) and np.isfinite(hi)
+                low, high = low + s["probability"] * lo, high + s["probability"] * hi
             energy_saved += s["probability"] * f * r
             energy += s["probability"] * r
             used.append(s["sea_state"])
         out.append({"speed_kn": None if kn is None else float(kn),
                     "occurrence_weighted_mean_saving": num / den if den else None,
+                    "occurrence_weighted_mean_saving_over_methods": [low / den, high / den] if den and banded
+                    else None,
                     "saved_share_of_propulsion_energy": energy_saved / energy if energy else None,
                     "occurrence_covered": den, "sea_states": used})
     return out

@@ -351,8 +351,10 @@ def plot_benefit_map(ds, states, annual, path, title=""):
             ax.annotate(f"SS{s['sea_state']} {100 * s['probability']:.1f}%", (s["tp"], s["hs"]), fontsize=7,
                         xytext=(3, 3), textcoords="offset points", color="w")
         head = "" if kn is None else f"{kn:g} kn: "
-        mean = a.get("occurrence_weighted_mean_saving")
-        ax.set_title(head + (f"annual mean {100 * mean:.1f} % (North Atlantic)" if mean is not None else ""), fontsize=9)
+        mean, band = a.get("occurrence_weighted_mean_saving"), a.get("occurrence_weighted_mean_saving_over_methods")
+        spread = f", {100 * band[0]:.1f} to {100 * band[1]:.1f} % over the R_aw methods" if band else ""
+        ax.set_title(head + (f"annual mean {100 * mean:.1f} %{spread} (North Atlantic)" if mean is not None else ""),
+                     fontsize=9)
         ax.set_xlabel("Tp [s]")
         ax.set_ylabel("Hs [m]")
     if title:

@@ -57,6 +57,9 @@ SUMMARY_FIELDS = ("mean_thrust_N", "mean_thrust_kp", "thrust_std_N", "thrust_max
                   "heave_significant_without_wing_m", "pitch_significant_without_wing_rad", "wall_time_s",
                   "realtime_factor")
 SUMMARY_FIELDS += BALANCE_KEYS  # the resistance balance and seakeeping criteria (results.py)
+#: the ends of a case's effective_power_saving_range (the saving with each added-resistance method)
+SAVING_BAND = ("effective_power_saving_min_over_methods", "effective_power_saving_max_over_methods")
+SUMMARY_FIELDS += SAVING_BAND
 
 
 #: the keys of a sweep file (docs/orchestrator.md, "Sweeps")
@@ -548,6 +551,10 @@ def collect(sweep: Sweep, summaries):
     import xarray as xr
 
     keys = list(sweep.axes)
+    for s in summaries:  # the saving's range over the methods as two numbers a map can draw
+        band = s.get("effective_power_saving_range")
+        if isinstance(band, list) and len(band) == 2:
+            s.update(zip(SAVING_BAND, band))
     fields = [f for f in SUMMARY_FIELDS if any(isinstance(s.get(f), (int, float)) for s in summaries)]
     if sweep.mode == "cartesian":
         shape = tuple(len(sweep.axes[k]) for k in keys)
@@ -586,6 +593,10 @@ def write_sweep(out, ds, summaries, sweep):
     out = Path(out)
     _atomic_write(out / "sweep.nc", lambda p: ds.to_netcdf(p))
     keys = list(sweep.axes)
+    for s in summaries:  # the saving's range over the methods as two numbers a map can draw
+        band = s.get("effective_power_saving_range")
+        if isinstance(band, list) and len(band) == 2:
+            s.update(zip(SAVING_BAND, band))
     fields = [f for f in SUMMARY_FIELDS if f in ds]
     lines = [",".join(["case_id"] + keys + ["status"] + fields)]
     for s in summaries:

@@ -110,7 +110,10 @@ def test_benefit_map_annual_mean_from_the_packaged_bales_table(tmp_path, monkeyp
         r_calm, r_aw = 50e3 + 1e3 * v["ship.speed_kn"], 4e3 * v["sea.hs"] ** 2
         summaries.append({"case_id": case["id"], "values": v, "status": "ok", "calm_water_resistance_N": r_calm,
                           "added_resistance_without_wing_N": r_aw,
-                          "effective_power_saving_fraction": _saving(v["sea.hs"], v["sea.tp"], v["ship.speed_kn"])})
+                          "effective_power_saving_fraction": _saving(v["sea.hs"], v["sea.tp"], v["ship.speed_kn"]),
+                          # the saving's range over the added-resistance methods: the map's band
+                          "effective_power_saving_range": [0.8 * _saving(v["sea.hs"], v["sea.tp"], v["ship.speed_kn"]),
+                                                           1.1 * _saving(v["sea.hs"], v["sea.tp"], v["ship.speed_kn"])]})
     ds = collect(sweep, summaries)
     write_sweep(tmp_path, ds, summaries, sweep)
     benefit = json.loads((tmp_path / "benefit.json").read_text())
@@ -125,6 +128,8 @@ def test_benefit_map_annual_mean_from_the_packaged_bales_table(tmp_path, monkeyp
         p = sum(w for _, _, w in packaged)
         expected = sum(w * _saving(hs, tp, kn) for hs, tp, w in packaged) / p
         assert a["occurrence_weighted_mean_saving"] == pytest.approx(expected, rel=1e-12)
+        assert a["occurrence_weighted_mean_saving_over_methods"] == pytest.approx([0.8 * expected, 1.1 * expected],
+                                                                                   rel=1e-12)
         r = [50e3 + 1e3 * kn + 4e3 * hs**2 for hs, _, _ in packaged]
         share = (sum(w * _saving(hs, tp, kn) * ri for (hs, tp, w), ri in zip(packaged, r))
                  / sum(w * ri for (_, _, w), ri in zip(packaged, r)))
