@@ -151,13 +151,18 @@ def test_the_documented_pythonfmu_controller_passes_on_the_same_waves(bench, sch
                             scheduler=scheduler)) == 0
     s = _summary(out)
     mine = [c for c in s["cases"] if c["controller"] == "feathering_controller" and "id" in c]
-    paper = {(json.dumps(c["values"], sort_keys=True), c["variant"]): c for c in s["cases"]
-             if c["controller"] == "paper"}
+    paper = {json.dumps(c["values"], sort_keys=True): c for c in s["cases"] if c["controller"] == "paper"}
     # it reads heave and pitch rates: the oblique case is not for it; the two variants on the irregular case
     assert len(mine) == 5 and sum(1 for c in mine if c["variant"]) == 2
     assert s["cases_run_now"] == 5  # the paper law's six cases were already there
-    for c in mine:  # the paper law's numbers, the variants' too (the same noise: the sea's seed)
-        ref = paper[(json.dumps(c["values"], sort_keys=True), c["variant"])]
+    # the paper law's variant cases, stored by the first test (this run plans variants for the one under test)
+    _, planned = command.plan(controller_from_arg("paper"), [], load_battery(bench["battery"]))
+    stored = {p["variant"]: json.loads((out / "cases" / p["id"] / "summary.json").read_text())
+              for p in planned if p["variant"]}
+    for c in (c for c in mine if c["variant"]):  # the same noise (the section's seed), the same numbers
+        assert c["metrics"]["mean_thrust_N"] == pytest.approx(stored[c["variant"]]["mean_thrust_N"], rel=1e-9)
+    for c in (c for c in mine if not c["variant"]):
+        ref = paper[json.dumps(c["values"], sort_keys=True)]
         assert c["id"] != ref["id"]
         assert c["metrics"]["mean_thrust_N"] == pytest.approx(ref["metrics"]["mean_thrust_N"], rel=1e-9)
         # the time at the limits, counted from the FMU's record, as the built-in controller counts it

@@ -203,6 +203,9 @@ def test_dynamic_stall_scenario_and_its_wing_parameters():
         speeds = np.array([scenario.ship.speed])
         rotation_centre = (0.0, -1.0)
 
+        def resolve_speed(self, speed, name):
+            return float(speed)
+
     params = wing_parameters(CoSimulation(scenario, Db()))
     assert params["lift_model"] == 2 and params["reynolds"] == 0.0  # 0: the FMU computes U c_mac / nu
     assert wing_parameters(CoSimulation(load_scenario(path, ["wing.reynolds=2e6"]), Db()))["reynolds"] == 2e6

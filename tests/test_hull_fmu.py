@@ -168,6 +168,6 @@ def test_hull_fit_command_writes_fit_and_figure(tmp_path, capsys):
     payload = json.loads((tmp_path / "paper_ship_fit_10.6kn.json").read_text())
     assert payload["fits"][0]["report"]["max_pole_real_part"] < 0
     assert (tmp_path / "paper_ship_fit_10.6kn.png").stat().st_size > 10_000
-    assert main(["hull", "fit", "--speed-kn", "11", "--out", str(tmp_path / "bad")]) == 2
-    assert "expected one of" in capsys.readouterr().err
+    assert main(["hull", "fit", "--speed-kn", "16", "--out", str(tmp_path / "bad")]) == 2  # above the database's
+    assert "expected 0 to 15.07 kn" in capsys.readouterr().err
     assert not (tmp_path / "bad").exists()
