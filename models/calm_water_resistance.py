@@ -26,7 +26,7 @@ from __future__ import annotations
 import functools
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -257,3 +257,81 @@ def builtin_particulars(name) -> ResistanceParticulars:
 
 def particulars_json(p: ResistanceParticulars) -> str:
     return json.dumps(asdict(p))
+
+
+#: the keys of a hull's form a user may give the method instead of the mesh's (scenario ``ship.form``)
+FORM_KEYS = ("midship_coefficient", "prismatic_coefficient", "waterplane_coefficient", "wetted_surface",
+             "stern_shape")
+
+
+def with_form(p: ResistanceParticulars, mesh_wetted_surface=None, **form) -> ResistanceParticulars:
+    """The particulars with the form given in place of the hull's: C_M or C_P (C_B stays the hull's, so one
+    gives the other), C_WP, the wetted surface [m2] ('mesh': ``mesh_wetted_surface``), C_stern.  A key left
+    out or None keeps the hull's value."""
+    unknown = sorted(set(form) - set(FORM_KEYS))
+    if unknown:
+        raise ValueError(f"form keys {unknown}: expected some of {list(FORM_KEYS)}")
+    form = {k: v for k, v in form.items() if v is not None}
+    cm, cp = form.pop("midship_coefficient", None), form.pop("prismatic_coefficient", None)
+    if cm is not None and cp is not None:
+        raise ValueError(f"midship_coefficient = {cm!r} and prismatic_coefficient = {cp!r}: expected one of them "
+                         f"(C_B = {p.block_coefficient:.4f} is the hull's, C_M = C_B / C_P)")
+    if cp is not None:
+        if not 0 < cp < 1:
+            raise ValueError(f"prismatic_coefficient = {cp!r}: expected 0 < C_P < 1")
+        cm = p.block_coefficient / cp
+        if cm > 1.0:
+            raise ValueError(f"prismatic_coefficient = {cp!r}: gives C_M = C_B / C_P = {cm:.4f} with the hull's "
+                             f"C_B {p.block_coefficient:.4f}; expected C_P >= C_B")
+    if cm is not None:
+        form["midship_coefficient"] = cm
+    if form.get("wetted_surface") == "mesh":
+        if mesh_wetted_surface is None:
+            raise ValueError("wetted_surface = 'mesh': the hull's mesh wetted surface is not known here")
+        form["wetted_surface"] = mesh_wetted_surface
+    return replace(p, **form)  # __post_init__ checks the values
+
+
+def form_sensitivity(speeds_kn=(10.6, 12.9), version="1984"):
+    """Holtrop-Mennen on the paper's ship with the mesh's form and with the form changed one input at a time
+    (docs/hull_pipeline.md, "Calm-water resistance"): rows (label, particulars, [R_total N at each speed])."""
+    from .constants import KNOT
+    from .resistance_balance import PAPER_WETTED_SURFACE_M2
+
+    mesh = builtin_particulars("paper_ship")
+    s_mesh = mesh.wetted_surface
+    paper = replace(mesh, wetted_surface=PAPER_WETTED_SURFACE_M2)
+    # a Series 60 of the paper ship's C_B has C_M about 0.98 (C_P about 0.54): the U-sectioned form the
+    # method's regression was fitted on, against the mesh's V sections
+    series60_cm = 0.98
+    cases = [("as run: mesh form, the paper's S", paper),
+             ("mesh form, the mesh's S", mesh),
+             ("Series-60 C_M (C_P = C_B / 0.98), the paper's S", with_form(paper, midship_coefficient=series60_cm)),
+             ("Series-60 C_M, the mesh's S", with_form(paper, s_mesh, midship_coefficient=series60_cm,
+                                                         wetted_surface="mesh")),
+             ("Series-60 C_M, S from Holtrop-Mennen's regression",
+              replace(with_form(paper, midship_coefficient=series60_cm), wetted_surface=None)),
+             ("mesh form, C_stern -10 (V sections), the paper's S", with_form(paper, stern_shape=-10.0))]
+    return [(label, p, [holtrop_mennen(p, kn * KNOT, version)["total_N"] for kn in speeds_kn])
+            for label, p in cases]
+
+
+def _main(argv=None):
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m flapfoil.models.calm_water_resistance",
+                                 description="Holtrop-Mennen on the paper's ship: the form's sensitivity (Markdown)")
+    ap.add_argument("--speeds-kn", default="10.6,12.9")
+    ap.add_argument("--version", choices=VERSIONS, default="1984")
+    args = ap.parse_args(argv)
+    speeds = [float(s) for s in args.speeds_kn.split(",")]
+    print("| form | C_M | C_P | C_WP | S [m2] | C_stern | " + " | ".join(f"R at {kn:g} kn [kN]" for kn in speeds) + " |")
+    print("|---|---|---|---|---|---|" + "---|" * len(speeds))
+    for label, p, r in form_sensitivity(speeds, args.version):
+        print(f"| {label} | {p.midship_coefficient:.3f} | {p.prismatic_coefficient:.3f} | "
+              f"{p.waterplane_coefficient:.3f} | {p.bare_hull_wetted_surface:.1f} | {p.stern_shape:g} | "
+              + " | ".join(f"{x / 1e3:.2f}" for x in r) + " |")
+
+
+if __name__ == "__main__":
+    _main()

@@ -24,16 +24,17 @@ import numpy as np
 
 from .added_resistance import gerritsma_beukelman
 from .calm_water_resistance import (ResistanceParticulars, builtin_particulars, holtrop_mennen,  # noqa: F401 (the particulars' old home)
-                                    mesh_particulars_json, particulars_from_hull, particulars_json)
+                                    mesh_particulars_json, particulars_from_hull, particulars_json, with_form)
 
 #: The paper's ship (Belibassakis 2015; docs/design.md): wetted surface 380 m^2 as published (the mesh's own is
 #: reported beside it in the docs).
 PAPER_WETTED_SURFACE_M2 = 380.0
 
 
-def hull_particulars(db, sections=None) -> ResistanceParticulars | None:
+def hull_particulars(db, sections=None, form=None) -> ResistanceParticulars | None:
     """The hull's particulars: stored with its sections or its database (from the mesh), else from a built-in
-    hull's mesh, else None; the paper's ship takes its published wetted surface."""
+    hull's mesh, else None; the paper's ship takes its published wetted surface.  ``form``: {key: value} of
+    the scenario's ``ship.form`` (calm_water_resistance.with_form), in place of the mesh's."""
     from .hull_geometry import BUILTIN_HULLS
 
     name = db.hull_name
@@ -45,7 +46,10 @@ def hull_particulars(db, sections=None) -> ResistanceParticulars | None:
         p = builtin_particulars(name)
     else:
         return None
-    return replace(p, wetted_surface=PAPER_WETTED_SURFACE_M2) if name == "paper_ship" else p
+    mesh_wetted_surface = p.wetted_surface
+    if name == "paper_ship":
+        p = replace(p, wetted_surface=PAPER_WETTED_SURFACE_M2)
+    return with_form(p, mesh_wetted_surface, **form) if form else p
 
 
 def mean_in_sea(components, r_aw_per_a2):

@@ -410,7 +410,7 @@ def resistance_and_seakeeping(scenario, summary, system=None, run=None, bare=Non
     except (FileNotFoundError, ValueError) as err:
         sections = None
         notes.append(str(err))
-    particulars = hull_particulars(db, sections)
+    particulars = hull_particulars(db, sections, scenario.ship.form.overrides())
     if particulars is None:
         notes.append("no hull particulars for Holtrop-Mennen in the database (rebuild it with flapfoil hydro build)")
     r_calm = calm_water_resistance(particulars, U)

@@ -68,8 +68,41 @@ def load_yaml(text: str, source: str):
         raise ScenarioError(f"{source}{where}: not valid YAML ({getattr(err, 'problem', err)})") from None
 
 
+class ShipForm(_Section):
+    """The hull's form as the calm-water resistance method (Holtrop-Mennen) takes it, where it is not the
+    mesh's: each key left out is the hull's own (docs/hull_pipeline.md, "Calm-water resistance")."""
+
+    midship_coefficient: Optional[float] = Field(default=None, gt=0, le=1, description="C_M (C_P = C_B / C_M)")
+    prismatic_coefficient: Optional[float] = Field(default=None, gt=0, lt=1, description="C_P (C_M = C_B / C_P)")
+    waterplane_coefficient: Optional[float] = Field(default=None, gt=0, le=1, description="C_WP")
+    wetted_surface: Optional[float | Literal["mesh"]] = Field(
+        default=None, description="bare-hull wetted surface [m2], or 'mesh': the mesh's (the paper's ship "
+                                  "otherwise takes its published 380 m2)")
+    stern_shape: Optional[float] = Field(default=None, ge=-25, le=10, description="Holtrop-Mennen's C_stern: -25 "
+                                         "pram with gondola, -10 V sections, 0 normal, +10 U with Hogner stern")
+
+    @field_validator("wetted_surface")
+    @classmethod
+    def _positive_surface(cls, v):
+        if isinstance(v, float) and not v > 0:
+            raise ValueError(f"expected a wetted surface > 0 m2 or 'mesh', got {v!r}")
+        return v
+
+    @model_validator(mode="after")
+    def _one_of_cm_cp(self):
+        if self.midship_coefficient is not None and self.prismatic_coefficient is not None:
+            raise ValueError("give midship_coefficient or prismatic_coefficient, not both (C_B = C_P C_M is the "
+                             "hull's)")
+        return self
+
+    def overrides(self) -> dict:
+        """The keys given, as calm_water_resistance.with_form takes them."""
+        return {k: v for k, v in self.model_dump().items() if v is not None}
+
+
 class Ship(_Section):
     hull: str = "paper_ship"
+    form: ShipForm = Field(default_factory=ShipForm, description="the form the calm-water resistance takes")
     speed_kn: Optional[float] = Field(default=None, gt=0, description="forward speed [kn]")
     speed_mps: Optional[float] = Field(default=None, gt=0, description="forward speed [m/s]")
     lateral: bool = Field(default=False, description="sway, roll and yaw too (the hull's lateral data set)")
@@ -658,6 +691,17 @@ def check_against_hull(scenario: Scenario, source="scenario"):
         db.resolve_speed(U, "key 'ship.speed_kn'")
     except ValueError as err:
         raise ScenarioError(f"{source}: {err}") from None
+    form = scenario.ship.form.overrides()
+    if form:  # a form the hull cannot have (C_P below its C_B and the like) is the scenario's error
+        from flapfoil.models.resistance_balance import hull_particulars
+
+        try:
+            if hull_particulars(db, form=form) is None:
+                raise ValueError("the hull has no particulars for the calm-water resistance to change (rebuild its "
+                                 "database with flapfoil hydro build)")
+        except ValueError as err:
+            given = ", ".join(f"{k} = {v!r}" for k, v in form.items())
+            raise ScenarioError(f"{source}: key 'ship.form' ({given}): {err}") from None
     L = float(db.dataset.attrs.get("length_m", PAPER_HYDROSTATICS["length_m"]))
     T = float(db.dataset.attrs.get("draught_m", PAPER_HYDROSTATICS["draught_m"]))
     sea = scenario.sea

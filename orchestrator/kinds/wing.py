@@ -26,7 +26,13 @@ class WingSection(Section):
     pivot_fraction: float = Field(default=1.0 / 3.0, ge=0, le=1)
     x_position: float = Field(default=15.0, description="pivot x from midship, forward + [m]")
     depth: float = Field(default=7.0, gt=0, description="pivot depth below the calm waterline [m]")
-    lift_model: Literal["linear", "naca0012_static", "naca0012_dynamic_stall"] = "linear"
+    # the physical section by default: the linear model has no stall and gives C_L > 2 at the paper's angles
+    # of attack; the paper's scenarios name lift_model: linear for the paper's numbers
+    lift_model: Literal["linear", "naca0012_static", "naca0012_dynamic_stall"] = Field(
+        default="naca0012_dynamic_stall",
+        description="naca0012_dynamic_stall: NACA 0012 section data at the wing's Reynolds number with "
+                    "Leishman-Beddoes dynamic stall (the default); naca0012_static: the static curve with stall; "
+                    "linear: the paper's lift slope without stall")
     reynolds: Optional[float] = Field(default=None, ge=1e4, le=1e7,
                                       description="Re of the NACA 0012 section data (default U c_mac / nu)")
     unsteady: bool = False
@@ -54,7 +60,7 @@ class WingSection(Section):
     def _drag_for_linear_lift(self):
         if self.drag == "parametric" and self.lift_model != "linear":
             raise ValueError(f"drag = 'parametric' is the linear model's polar; with lift_model = "
-                             f"{self.lift_model!r} the section data give the drag: expected drag = 'none'")
+                             f"{self.lift_model!r} the section data give the drag: expected drag = 'none' (or lift_model = 'linear')")
         return self
     dihedral_deg: float = Field(default=90.0, ge=-90, le=90, description="kind vertical_foil: 0 span horizontal, "
                                 "90 span vertical (the bow wing, kind wing, is horizontal)")
