@@ -203,8 +203,46 @@ def test_dynamic_stall_scenario_and_its_wing_parameters():
         speeds = np.array([scenario.ship.speed])
         rotation_centre = (0.0, -1.0)
 
+        def resolve_speed(self, speed, key):  # the database speed the master runs at: the scenario's
+            return speed
+
     params = wing_parameters(CoSimulation(scenario, Db()))
     assert params["lift_model"] == 2 and params["reynolds"] == 0.0  # 0: the FMU computes U c_mac / nu
     assert wing_parameters(CoSimulation(load_scenario(path, ["wing.reynolds=2e6"]), Db()))["reynolds"] == 2e6
     with pytest.raises(ScenarioError, match="reynolds"):
         load_scenario(path, ["wing.reynolds=500"])
+
+
+def test_a_scenario_that_names_no_lift_model_runs_the_naca0012_section_with_dynamic_stall(tmp_path):
+    from pathlib import Path
+
+    from flapfoil.orchestrator.kinds.wing import wing_parameters
+    from flapfoil.orchestrator.master import CoSimulation
+    from flapfoil.orchestrator.scenario import load_scenario, scenario_from_dict, unit_sections
+
+    scenario = scenario_from_dict({"name": "mine", "ship": {"speed_kn": 10.6}})
+    assert scenario.wing.lift_model == "naca0012_dynamic_stall"
+
+    class Db:  # what wing_parameters reads of the hydrodynamic database
+        dataset = type("D", (), {"attrs": {"rho": 1025.0, "length_m": 50.0}})()
+        speeds = np.array([scenario.ship.speed])
+        rotation_centre = (0.0, -1.0)
+
+        def resolve_speed(self, speed, key):  # the database speed the master runs at: the scenario's
+            return speed
+
+    assert wing_parameters(CoSimulation(scenario, Db()))["lift_model"] == 2
+    # the shipped scenarios: the paper's case and those whose point is its numbers name linear lift (by
+    # extends), the stall, dynamic-stall and state-feedback scenarios their own; every unit of a system too
+    scenarios = Path(__file__).resolve().parents[1] / "scenarios"
+    own = {"paper_ss5_10p6kn_stall": "naca0012_static", "state_feedback": "naca0012_static",
+           "paper_ss5_10p6kn_dynamic_stall": "naca0012_dynamic_stall"}
+    shipped = sorted(p for p in scenarios.glob("*.yaml") if not p.name.startswith("sweep"))
+    assert len(shipped) >= 15
+    for path in shipped:
+        scenario = load_scenario(path)
+        models = {key: section.lift_model for key, _, section in unit_sections(scenario) if key.endswith("wing")}
+        if not models:  # the bare hull
+            assert not scenario.wing.enabled, path.name
+        assert set(models.values()) <= {own.get(path.stem, "linear")}, (path.name, models)
+        assert scenario.wing.lift_model == own.get(path.stem, "linear"), path.name
