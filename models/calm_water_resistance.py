@@ -294,7 +294,8 @@ def with_form(p: ResistanceParticulars, mesh_wetted_surface=None, **form) -> Res
 
 def form_sensitivity(speeds_kn=(10.6, 12.9), version="1984"):
     """Holtrop-Mennen on the paper's ship with the mesh's form and with the form changed one input at a time
-    (docs/hull_pipeline.md, "Calm-water resistance"): rows (label, particulars, [R_total N at each speed])."""
+    (docs/hull_pipeline.md, "Calm-water resistance"): rows (label, particulars, [the method's components at
+    each speed])."""
     from .constants import KNOT
     from .resistance_balance import PAPER_WETTED_SURFACE_M2
 
@@ -312,8 +313,7 @@ def form_sensitivity(speeds_kn=(10.6, 12.9), version="1984"):
              ("Series-60 C_M, S from Holtrop-Mennen's regression",
               replace(with_form(paper, midship_coefficient=series60_cm), wetted_surface=None)),
              ("mesh form, C_stern -10 (V sections), the paper's S", with_form(paper, stern_shape=-10.0))]
-    return [(label, p, [holtrop_mennen(p, kn * KNOT, version)["total_N"] for kn in speeds_kn])
-            for label, p in cases]
+    return [(label, p, [holtrop_mennen(p, kn * KNOT, version) for kn in speeds_kn]) for label, p in cases]
 
 
 def _main(argv=None):
@@ -325,12 +325,14 @@ def _main(argv=None):
     ap.add_argument("--version", choices=VERSIONS, default="1984")
     args = ap.parse_args(argv)
     speeds = [float(s) for s in args.speeds_kn.split(",")]
-    print("| form | C_M | C_P | C_WP | S [m2] | C_stern | " + " | ".join(f"R at {kn:g} kn [kN]" for kn in speeds) + " |")
-    print("|---|---|---|---|---|---|" + "---|" * len(speeds))
-    for label, p, r in form_sensitivity(speeds, args.version):
+    print("| form | C_M | C_P | C_WP | S [m²] | C_stern | 1 + k1 | "
+          + " | ".join(f"R_W / R_total at {kn:g} kn [kN]" for kn in speeds) + " |")
+    print("|---|---|---|---|---|---|---|" + "---|" * len(speeds))
+    for label, p, rows in form_sensitivity(speeds, args.version):
         print(f"| {label} | {p.midship_coefficient:.3f} | {p.prismatic_coefficient:.3f} | "
               f"{p.waterplane_coefficient:.3f} | {p.bare_hull_wetted_surface:.1f} | {p.stern_shape:g} | "
-              + " | ".join(f"{x / 1e3:.2f}" for x in r) + " |")
+              f"{rows[0]['form_factor']:.3f} | "
+              + " | ".join(f"{r['wave_N'] / 1e3:.2f} / {r['total_N'] / 1e3:.2f}" for r in rows) + " |")
 
 
 if __name__ == "__main__":

@@ -60,9 +60,9 @@ def test_the_sensitivity_table_starts_from_the_run_form():
     rows = form_sensitivity((10.6, 12.9))
     label, p, r = rows[0]
     assert label.startswith("as run") and p == replace_surface(builtin_particulars("paper_ship"))
-    assert r == [holtrop_mennen(p, kn * KNOT)["total_N"] for kn in (10.6, 12.9)]
+    assert r == [holtrop_mennen(p, kn * KNOT) for kn in (10.6, 12.9)]
     series60 = next(r for label, _, r in rows if label.startswith("Series-60 C_M (C_P"))
-    assert all(s < a for s, a in zip(series60, r))
+    assert all(s["total_N"] < a["total_N"] for s, a in zip(series60, r))
 
 
 def replace_surface(p):
