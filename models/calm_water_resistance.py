@@ -34,6 +34,10 @@ from .constants import GRAVITY, KINEMATIC_VISCOSITY_SEA_WATER, RHO_SEA_WATER
 
 VERSIONS = ("1982", "1984")
 
+#: The paper's ship (Belibassakis 2015; docs/design.md): wetted surface 380 m^2 as published (the mesh's own is
+#: reported beside it in the docs).
+PAPER_WETTED_SURFACE_M2 = 380.0
+
 
 def ittc57_friction_coefficient(reynolds):
     """C_F = 0.075 / (log10 Re - 2)^2 (ITTC 1957 model-ship correlation line)."""
@@ -297,7 +301,6 @@ def form_sensitivity(speeds_kn=(10.6, 12.9), version="1984"):
     (docs/hull_pipeline.md, "Calm-water resistance"): rows (label, particulars, [the method's components at
     each speed])."""
     from .constants import KNOT
-    from .resistance_balance import PAPER_WETTED_SURFACE_M2
 
     mesh = builtin_particulars("paper_ship")
     s_mesh = mesh.wetted_surface

@@ -25,10 +25,8 @@ import numpy as np
 from .added_resistance import gerritsma_beukelman
 from .calm_water_resistance import (ResistanceParticulars, builtin_particulars, holtrop_mennen,  # noqa: F401 (the particulars' old home)
                                     mesh_particulars_json, particulars_from_hull, particulars_json, with_form)
+from .calm_water_resistance import PAPER_WETTED_SURFACE_M2
 
-#: The paper's ship (Belibassakis 2015; docs/design.md): wetted surface 380 m^2 as published (the mesh's own is
-#: reported beside it in the docs).
-PAPER_WETTED_SURFACE_M2 = 380.0
 
 
 def hull_particulars(db, sections=None, form=None) -> ResistanceParticulars | None:
