@@ -339,6 +339,8 @@ class _ScenarioMethods(_Section):
                                                         "simulation": {"unit_timeout", "realtime"}})
         # a kind's section no unit of the system takes, left at its defaults, says nothing of the numbers (and
         # leaves the digests of scenarios written before that kind existed as they were)
+        if content["ship"].get("form") == ShipForm().model_dump(mode="json"):  # the hull's own form
+            content["ship"].pop("form")
         used = {kind.section_key for _, kind, _ in unit_sections(self)}
         for key, (model, _) in KIND_SECTIONS.items():
             if key not in used and content.get(key) == model().model_dump(mode="json"):
