@@ -11,7 +11,9 @@ state twice at process exit: :mod:`pythonfmu_fix`) and, where a C compiler is fo
 small library compiled from ``host_shim.c`` (``binaries/linux64/<Model>.so``; pythonfmu's library
 beside it as ``<Model>.pythonfmu.so``) that loads the build's libpython for hosts that are not Python
 (pythonfmu's library does not name it as needed); where none is, pythonfmu's library is the FMU's
-binary as before, and such a host must preload libpython.  The model description is completed:
+binary as before, and such a host must preload libpython.  pythonfmu's library itself is, by default, built
+from its 0.7.0 sources with a leaner call path where a C++ compiler is found (``pythonfmu_export/``, its
+README; ``FLAPFOIL_PYTHONFMU_BRIDGE=prebuilt`` keeps pythonfmu's prebuilt one).  The model description is completed:
 units (pythonfmu has none), parameters' min/max, ``<InitialUnknowns>`` (pythonfmu omits it, which
 ``fmpy.validate_fmu`` reports), output dependencies (the hull has no direct
 feedthrough), the generation tool, and what the FMU needs to run (a vendor annotation: the
@@ -43,6 +45,17 @@ MODELS_DIR = FMUS_DIR.parent / "models"
 PLACEHOLDER = "_flapfoil_embedded"
 #: the Linux binary that loads Python for hosts that are not Python (see its header)
 HOST_SHIM = "host_shim.c"
+#: pythonfmu 0.7.0's export library's sources with a leaner per-call path (pythonfmu_export/README.md)
+BRIDGE_DIR = "pythonfmu_export"
+BRIDGE_SOURCES = ("src/pythonfmu/fmi2.cpp", "src/pythonfmu/PySlaveInstance.cpp")
+BRIDGE_HEADERS = ("src/fmi/fmi2FunctionTypes.h", "src/fmi/fmi2Functions.h", "src/fmi/fmi2TypesPlatform.h",
+                  "src/pythonfmu/IPyState.hpp", "src/pythonfmu/Logger.hpp", "src/pythonfmu/PyState.hpp",
+                  "src/pythonfmu/SlaveInstance.hpp", "src/pythonfmu/fmu_except.hpp")
+#: $FLAPFOIL_PYTHONFMU_BRIDGE: which library the Linux binary forwards to.  "lean": compiled from BRIDGE_DIR where a
+#: C++ compiler is found (pythonfmu's prebuilt one otherwise, with a warning); "prebuilt": pythonfmu's own
+BRIDGE_VARIABLE = "FLAPFOIL_PYTHONFMU_BRIDGE"
+BRIDGES = ("lean", "prebuilt")
+DEFAULT_BRIDGE = "lean"
 #: The FMU's script (resources/slavemodule.txt names it): the slave class is imported from the embedded
 #: package.  pythonfmu 0.7's fmi2Instantiate (findClass in PySlaveInstance.cpp) executes the script's
 #: source again at every instantiation and keeps a reference to every class it defines (the list of its
@@ -109,12 +122,32 @@ def source_hash(spec: UnitSpec, models_dir=MODELS_DIR, fmus_dir=FMUS_DIR) -> str
     # pythonfmu_fix.py, host_shim.c: the fix of pythonfmu's library and the binary in front of it (an FMU
     # built without them is stale)
     # and this file: the layout of the FMU (its script, its binaries)
+    # and the library the binary forwards to: which one, and the lean one's sources where it is compiled
+    bridge = pythonfmu_bridge()
+    lean = bridge == "lean" and cxx_compiler() is not None
+    h.update(f"bridge={bridge if lean else 'prebuilt'}".encode())
     for path in [Path(fmus_dir) / spec.template, Path(fmus_dir) / "fmu_support.py",
                  Path(fmus_dir) / "pythonfmu_fix.py", Path(fmus_dir) / HOST_SHIM, Path(__file__)] + \
-            [Path(models_dir) / m for m in spec.models] + data:
+            [Path(models_dir) / m for m in spec.models] + data + \
+            ([_bridge_dir(fmus_dir) / f for f in BRIDGE_SOURCES + BRIDGE_HEADERS] if lean else []):
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:10]
+
+
+def pythonfmu_bridge() -> str:
+    """The bridge FMUs are built with: $FLAPFOIL_PYTHONFMU_BRIDGE (lean or prebuilt), lean if unset."""
+    value = os.environ.get(BRIDGE_VARIABLE, "").strip() or DEFAULT_BRIDGE
+    if value not in BRIDGES:
+        raise ValueError(f"{BRIDGE_VARIABLE}={value!r}: expected one of {', '.join(BRIDGES)} (the library an FMU's "
+                         f"Linux binary forwards to: pythonfmu's export library built from its sources with a "
+                         f"leaner call path, or pythonfmu's prebuilt one)")
+    return value
+
+
+def _bridge_dir(fmus_dir=FMUS_DIR) -> Path:
+    folder = Path(fmus_dir) / BRIDGE_DIR
+    return folder if folder.is_dir() else FMUS_DIR / BRIDGE_DIR
 
 
 def hull_database(hull, models_dir=MODELS_DIR):
@@ -240,6 +273,18 @@ def c_compiler():
     return None
 
 
+def cxx_compiler():
+    """The command (a list) of the C++ compiler that builds the lean bridge: $CXX when set (only it: a $CXX that
+    is not installed means none), else the compiler Python was built with (sysconfig CXX), c++ or g++; None where
+    none is installed."""
+    chosen = os.environ.get("CXX")
+    for command in ((chosen,) if chosen and chosen.strip() else (sysconfig.get_config_var("CXX"), "c++", "g++")):
+        argv = shlex.split(command or "")
+        if argv and shutil.which(argv[0]):
+            return argv
+    return None
+
+
 @dataclass(frozen=True)
 class PythonRuntime:
     """The Python an FMU is built for: what a host must have to run it."""
@@ -307,12 +352,79 @@ def compile_host_shim(model_identifier: str, backend: str, runtime: PythonRuntim
         return out.read_bytes()
 
 
-def linux_binaries(model_identifier: str, library: bytes, runtime: PythonRuntime = None, fmus_dir=FMUS_DIR) -> dict:
+#: {(compiler, sources' hash, Python headers): library bytes}: the lean bridge is the same for every FMU
+_compiled_bridges: dict = {}
+
+
+def compile_lean_bridge(model_identifier: str, fmus_dir=FMUS_DIR):
+    """pythonfmu's export library compiled from ``pythonfmu_export/`` (bytes; the same for every FMU), or None where
+    no C++ compiler is found or it fails (then a warning: the FMU gets pythonfmu's prebuilt library).
+
+    A compilation takes tens of seconds, so its result is kept, under the hash of what went into it, in this
+    process and in $FLAPFOIL_CACHE/bridges/ (the FMU cache's folder)."""
+    why = ("the FMU forwards to pythonfmu's prebuilt library instead (the same behaviour, a slower call path; "
+           f"{BRIDGE_VARIABLE}=prebuilt asks for it without this warning)")
+    compiler = cxx_compiler()
+    if compiler is None:
+        warnings.warn(f"{model_identifier}.fmu: no C++ compiler ($CXX{' = ' + repr(os.environ['CXX']) if os.environ.get('CXX') else ''}, "
+                      f"sysconfig CXX, c++ or g++) for pythonfmu's export library; {why}", RuntimeWarning,
+                      stacklevel=3)
+        return None
+    folder = _bridge_dir(fmus_dir)
+    include = sysconfig.get_paths()["include"]
+    command = compiler + ["-std=c++17", "-O2", "-shared", "-fPIC", "-DNDEBUG", "-I", str(folder / "src"),
+                          "-I", str(folder / "src" / "pythonfmu"), "-I", include]
+    h = hashlib.sha256(repr((command, sys.version, shutil.which(compiler[0]))).encode())
+    for name in BRIDGE_SOURCES + BRIDGE_HEADERS:
+        h.update(name.encode())
+        h.update((folder / name).read_bytes())
+    key = h.hexdigest()[:16]
+    if key in _compiled_bridges:
+        return _compiled_bridges[key]
+    cached = Path(os.environ.get("FLAPFOIL_CACHE", Path.home() / ".cache" / "flapfoil")) / "bridges" / \
+        f"libpythonfmu-export-lean-{key}.so"
+    if cached.is_file():
+        _compiled_bridges[key] = cached.read_bytes()
+        return _compiled_bridges[key]
+    with tempfile.TemporaryDirectory(prefix="flapfoil_bridge_") as tmp:
+        out = Path(tmp) / "libpythonfmu-export.so"
+        full = command + ["-o", str(out)] + [str(folder / f) for f in BRIDGE_SOURCES] + ["-lpthread"]
+        try:
+            done = subprocess.run(full, capture_output=True, text=True, timeout=600)
+        except (OSError, subprocess.TimeoutExpired) as err:
+            done, reason = None, str(err)
+        else:
+            reason = done.stderr.strip()[-2000:]
+        if done is None or done.returncode != 0 or not out.is_file():
+            warnings.warn(f"{model_identifier}.fmu: pythonfmu's export library did not compile "
+                          f"({shlex.join(full)}: {reason}); {why}", RuntimeWarning, stacklevel=3)
+            return None
+        data = out.read_bytes()
+    try:  # a cache that cannot be written costs the next build a compilation, nothing else
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        partial = cached.with_name(f"{cached.name}.{os.getpid()}.tmp")
+        partial.write_bytes(data)
+        partial.replace(cached)
+    except OSError:
+        pass
+    _compiled_bridges[key] = data
+    return data
+
+
+def linux_binaries(model_identifier: str, library: bytes, runtime: PythonRuntime = None, fmus_dir=FMUS_DIR,
+                   bridge: str = None) -> dict:
     """{archive name: bytes} of an FMU's Linux binaries from pythonfmu's library: the shim as
-    ``<model>.so`` and the fixed library beside it, or (no compiler) the fixed library alone."""
+    ``<model>.so`` and the library it forwards to beside it, or (no C compiler) that library alone.  That
+    library is the lean bridge (``bridge`` "lean", :func:`pythonfmu_bridge` by default) where a C++ compiler
+    builds it, else pythonfmu's own with its double release at exit fixed."""
     from . import pythonfmu_fix
 
-    fixed = pythonfmu_fix.patch_library(library)  # its double release at exit (see pythonfmu_fix)
+    bridge = bridge or pythonfmu_bridge()
+    if bridge not in BRIDGES:
+        raise ValueError(f"bridge={bridge!r}: expected one of {', '.join(BRIDGES)}")
+    lean = compile_lean_bridge(model_identifier, fmus_dir) if bridge == "lean" else None
+    # its double release at exit (see pythonfmu_fix); the lean bridge's finaliser does nothing already
+    fixed = pythonfmu_fix.patch_library(lean if lean is not None else library)
     folder = "binaries/linux64/"
     backend = f"{model_identifier}.pythonfmu.so"
     shim = compile_host_shim(model_identifier, backend, runtime or python_runtime(), fmus_dir)

@@ -119,11 +119,57 @@ PyObject* findClass(const std::string& resources, const std::string& moduleName)
     return pyClass;
 }
 
-void py_safe_run(const std::function<void(PyGILState_STATE gilState)>& f)
+// flapfoil: a template, not a std::function: the per-call lambda is neither type-erased nor allocated
+template <class F>
+void py_safe_run(F&& f)
 {
     PyGILState_STATE gil_state = PyGILState_Ensure();
     f(gil_state);
     PyGILState_Release(gil_state);
+}
+
+// flapfoil: the slave's methods the bridge calls, looked up once per instance (PySlaveInstance::method)
+enum Method
+{
+    SETUP_EXPERIMENT,
+    ENTER_INITIALIZATION_MODE,
+    EXIT_INITIALIZATION_MODE,
+    DO_STEP,
+    TERMINATE,
+    SET_REAL,
+    SET_INTEGER,
+    SET_BOOLEAN,
+    SET_STRING,
+    GET_REAL,
+    GET_INTEGER,
+    GET_BOOLEAN,
+    GET_STRING,
+    GET_FMU_STATE,
+    SET_FMU_STATE,
+    METHOD_COUNT
+};
+
+const char* const methodNames[METHOD_COUNT] = {
+    "setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step", "terminate",
+    "set_real", "set_integer", "set_boolean", "set_string",
+    "get_real", "get_integer", "get_boolean", "get_string",
+    "_get_fmu_state", "_set_fmu_state"};
+
+// flapfoil: the value references as the Python list the slave's methods take (NULL with an exception set)
+PyObject* referenceList(const fmi2ValueReference* vr, std::size_t nvr)
+{
+    PyObject* list = PyList_New(static_cast<Py_ssize_t>(nvr));
+    if (list == nullptr) return nullptr;
+    for (std::size_t i = 0; i < nvr; i++) {
+        // "i" as pythonfmu's Py_BuildValue did: the same int for every reference that fits one
+        PyObject* item = PyLong_FromLong(static_cast<int>(vr[i]));
+        if (item == nullptr) {
+            Py_DECREF(list);
+            return nullptr;
+        }
+        PyList_SET_ITEM(list, static_cast<Py_ssize_t>(i), item);
+    }
+    return list;
 }
 
 } // namespace
@@ -165,6 +211,12 @@ public:
 
     void clearLogBuffer() const
     {
+        // flapfoil: the slave's log queue is a list its log() appends to: an empty one (nearly every call) is
+        // one pointer read, not three strings made and released, an attribute-free slice assignment and the
+        // previous messages' buffers freed
+        if (pMessages_ == nullptr || !PyList_Check(pMessages_) || PyList_GET_SIZE(pMessages_) == 0) {
+            return;
+        }
         clearLogStrBuffer();
 
         PyObject* msgField = Py_BuildValue("s", "msg");
@@ -193,6 +245,10 @@ public:
                     logStrBuffer.emplace_back(categoryValue);
                 }
 
+                // flapfoil: pythonfmu 0.7 kept these three references (a leak per message logged)
+                Py_XDECREF(msgAttr);
+                Py_XDECREF(categoryAttr);
+                Py_XDECREF(statusAttr);
 
                 log(statusValue, categoryStr, msgStr);
             }
@@ -206,8 +262,11 @@ public:
 
     void initialize(PyGILState_STATE gilState)
     {
+        forgetMethods();
         Py_XDECREF(pInstance_);
         Py_XDECREF(pMessages_);
+        pInstance_ = nullptr;
+        pMessages_ = nullptr;
 
         PyObject* args = PyTuple_New(0);
         PyObject* kwargs = Py_BuildValue("{ss,ss,sn,si}",
@@ -229,9 +288,11 @@ public:
         py_safe_run([this, startTime, stop, tolerance](PyGILState_STATE gilState) {
             PyObject* pyStop = stop ? Py_BuildValue("d", *stop) : (Py_INCREF(Py_None), Py_None);
             PyObject* pyTol = tolerance ? Py_BuildValue("d", *tolerance) : (Py_INCREF(Py_None), Py_None);
+            PyObject* pyStart = PyFloat_FromDouble(startTime);
 
-            auto f = PyObject_CallMethod(pInstance_, "setup_experiment", "(dOO)", startTime, pyStop, pyTol);
+            PyObject* f = call(SETUP_EXPERIMENT, pyStart, pyStop, pyTol);
 
+            Py_XDECREF(pyStart);
             Py_DECREF(pyStop);
             Py_DECREF(pyTol);
 
@@ -246,7 +307,7 @@ public:
     void EnterInitializationMode() override
     {
         py_safe_run([this](PyGILState_STATE gilState) {
-            auto f = PyObject_CallMethod(pInstance_, "enter_initialization_mode", nullptr);
+            PyObject* f = call(ENTER_INITIALIZATION_MODE);
             if (f == nullptr) {
                 handle_py_exception("[enterInitializationMode] PyObject_CallMethod", gilState);
             }
@@ -258,7 +319,7 @@ public:
     void ExitInitializationMode() override
     {
         py_safe_run([this](PyGILState_STATE gilState) {
-            auto f = PyObject_CallMethod(pInstance_, "exit_initialization_mode", nullptr);
+            PyObject* f = call(EXIT_INITIALIZATION_MODE);
             if (f == nullptr) {
                 handle_py_exception("[exitInitializationMode] PyObject_CallMethod", gilState);
             }
@@ -271,7 +332,11 @@ public:
     {
         bool status;
         py_safe_run([this, &status, currentTime, stepSize](PyGILState_STATE gilState) {
-            auto f = PyObject_CallMethod(pInstance_, "do_step", "(dd)", currentTime, stepSize);
+            PyObject* t = PyFloat_FromDouble(currentTime);
+            PyObject* dt = PyFloat_FromDouble(stepSize);
+            PyObject* f = call(DO_STEP, t, dt);
+            Py_XDECREF(t);
+            Py_XDECREF(dt);
             if (f == nullptr) {
                 handle_py_exception("[doStep] PyObject_CallMethod", gilState);
             }
@@ -293,7 +358,7 @@ public:
     void Terminate() override
     {
         py_safe_run([this](PyGILState_STATE gilState) {
-            auto f = PyObject_CallMethod(pInstance_, "terminate", nullptr);
+            PyObject* f = call(TERMINATE);
             if (f == nullptr) {
                 handle_py_exception("[terminate] PyObject_CallMethod", gilState);
             }
@@ -305,16 +370,16 @@ public:
     void SetReal(const fmi2ValueReference* vr, std::size_t nvr, const fmi2Real* values) override
     {
         py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            PyObject* refs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-                PyList_SetItem(refs, i, Py_BuildValue("d", values[i]));
+            PyObject* vrs = referenceList(vr, nvr);
+            PyObject* refs = vrs == nullptr ? nullptr : PyList_New(static_cast<Py_ssize_t>(nvr));
+            for (std::size_t i = 0; refs != nullptr && i < nvr; i++) {
+                PyObject* item = PyFloat_FromDouble(values[i]);
+                if (item == nullptr) Py_CLEAR(refs);
+                else PyList_SET_ITEM(refs, static_cast<Py_ssize_t>(i), item);
             }
-
-            auto f = PyObject_CallMethod(pInstance_, "set_real", "(OO)", vrs, refs);
-            Py_DECREF(vrs);
-            Py_DECREF(refs);
+            PyObject* f = refs == nullptr ? nullptr : call(SET_REAL, vrs, refs);
+            Py_XDECREF(vrs);
+            Py_XDECREF(refs);
             if (f == nullptr) {
                 handle_py_exception("[setReal] PyObject_CallMethod", gilState);
             }
@@ -326,16 +391,16 @@ public:
     void SetInteger(const fmi2ValueReference* vr, std::size_t nvr, const fmi2Integer* values) override
     {
         py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            PyObject* refs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-                PyList_SetItem(refs, i, Py_BuildValue("i", values[i]));
+            PyObject* vrs = referenceList(vr, nvr);
+            PyObject* refs = vrs == nullptr ? nullptr : PyList_New(static_cast<Py_ssize_t>(nvr));
+            for (std::size_t i = 0; refs != nullptr && i < nvr; i++) {
+                PyObject* item = PyLong_FromLong(values[i]);
+                if (item == nullptr) Py_CLEAR(refs);
+                else PyList_SET_ITEM(refs, static_cast<Py_ssize_t>(i), item);
             }
-
-            auto f = PyObject_CallMethod(pInstance_, "set_integer", "(OO)", vrs, refs);
-            Py_DECREF(vrs);
-            Py_DECREF(refs);
+            PyObject* f = refs == nullptr ? nullptr : call(SET_INTEGER, vrs, refs);
+            Py_XDECREF(vrs);
+            Py_XDECREF(refs);
             if (f == nullptr) {
                 handle_py_exception("[setInteger] PyObject_CallMethod", gilState);
             }
@@ -347,16 +412,14 @@ public:
     void SetBoolean(const fmi2ValueReference* vr, std::size_t nvr, const fmi2Boolean* values) override
     {
         py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            PyObject* refs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-                PyList_SetItem(refs, i, PyBool_FromLong(values[i]));
+            PyObject* vrs = referenceList(vr, nvr);
+            PyObject* refs = vrs == nullptr ? nullptr : PyList_New(static_cast<Py_ssize_t>(nvr));
+            for (std::size_t i = 0; refs != nullptr && i < nvr; i++) {
+                PyList_SET_ITEM(refs, static_cast<Py_ssize_t>(i), PyBool_FromLong(values[i]));
             }
-
-            auto f = PyObject_CallMethod(pInstance_, "set_boolean", "(OO)", vrs, refs);
-            Py_DECREF(vrs);
-            Py_DECREF(refs);
+            PyObject* f = refs == nullptr ? nullptr : call(SET_BOOLEAN, vrs, refs);
+            Py_XDECREF(vrs);
+            Py_XDECREF(refs);
             if (f == nullptr) {
                 handle_py_exception("[setBoolean] PyObject_CallMethod", gilState);
             }
@@ -368,16 +431,16 @@ public:
     void SetString(const fmi2ValueReference* vr, std::size_t nvr, fmi2String const* values) override
     {
         py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            PyObject* refs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-                PyList_SetItem(refs, i, Py_BuildValue("s", values[i]));
+            PyObject* vrs = referenceList(vr, nvr);
+            PyObject* refs = vrs == nullptr ? nullptr : PyList_New(static_cast<Py_ssize_t>(nvr));
+            for (std::size_t i = 0; refs != nullptr && i < nvr; i++) {
+                PyObject* item = Py_BuildValue("s", values[i]);
+                if (item == nullptr) Py_CLEAR(refs);
+                else PyList_SET_ITEM(refs, static_cast<Py_ssize_t>(i), item);
             }
-
-            auto f = PyObject_CallMethod(pInstance_, "set_string", "(OO)", vrs, refs);
-            Py_DECREF(vrs);
-            Py_DECREF(refs);
+            PyObject* f = refs == nullptr ? nullptr : call(SET_STRING, vrs, refs);
+            Py_XDECREF(vrs);
+            Py_XDECREF(refs);
             if (f == nullptr) {
                 handle_py_exception("[setString] PyObject_CallMethod", gilState);
             }
@@ -389,22 +452,19 @@ public:
     void GetReal(const fmi2ValueReference* vr, std::size_t nvr, fmi2Real* values) const override
     {
         py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-            }
-
-            auto refs = PyObject_CallMethod(pInstance_, "get_real", "O", vrs);
-            Py_DECREF(vrs);
-            if (refs == nullptr) {
+            PyObject* items = returned(GET_REAL, vr, nvr);
+            if (items == nullptr) {
                 handle_py_exception("[getReal] PyObject_CallMethod", gilState);
             }
-
-            for (int i = 0; i < nvr; i++) {
-                PyObject* value = PyList_GetItem(refs, i);
-                values[i] = PyFloat_AsDouble(value);
+            PyObject** item = PySequence_Fast_ITEMS(items);
+            for (std::size_t i = 0; i < nvr; i++) {
+                // a float's own double (what PyFloat_AsDouble returns for one), without the call
+                values[i] = PyFloat_CheckExact(item[i]) ? PyFloat_AS_DOUBLE(item[i]) : PyFloat_AsDouble(item[i]);
             }
-            Py_DECREF(refs);
+            Py_DECREF(items);
+            if (PyErr_Occurred() != nullptr) {
+                handle_py_exception("[getReal] PyFloat_AsDouble", gilState);
+            }
             clearLogBuffer();
         });
     }
@@ -412,21 +472,18 @@ public:
     void GetInteger(const fmi2ValueReference* vr, std::size_t nvr, fmi2Integer* values) const override
     {
         py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-            }
-            auto refs = PyObject_CallMethod(pInstance_, "get_integer", "O", vrs);
-            Py_DECREF(vrs);
-            if (refs == nullptr) {
+            PyObject* items = returned(GET_INTEGER, vr, nvr);
+            if (items == nullptr) {
                 handle_py_exception("[getInteger] PyObject_CallMethod", gilState);
             }
-
-            for (int i = 0; i < nvr; i++) {
-                PyObject* value = PyList_GetItem(refs, i);
-                values[i] = static_cast<fmi2Integer>(PyLong_AsLong(value));
+            PyObject** item = PySequence_Fast_ITEMS(items);
+            for (std::size_t i = 0; i < nvr; i++) {
+                values[i] = static_cast<fmi2Integer>(PyLong_AsLong(item[i]));
             }
-            Py_DECREF(refs);
+            Py_DECREF(items);
+            if (PyErr_Occurred() != nullptr) {
+                handle_py_exception("[getInteger] PyLong_AsLong", gilState);
+            }
             clearLogBuffer();
         });
     }
@@ -434,21 +491,15 @@ public:
     void GetBoolean(const fmi2ValueReference* vr, std::size_t nvr, fmi2Boolean* values) const override
     {
         py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
-            PyObject* vrs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-            }
-            auto refs = PyObject_CallMethod(pInstance_, "get_boolean", "O", vrs);
-            Py_DECREF(vrs);
-            if (refs == nullptr) {
+            PyObject* items = returned(GET_BOOLEAN, vr, nvr);
+            if (items == nullptr) {
                 handle_py_exception("[getBoolean] PyObject_CallMethod", gilState);
             }
-
-            for (int i = 0; i < nvr; i++) {
-                PyObject* value = PyList_GetItem(refs, i);
-                values[i] = PyObject_IsTrue(value);
+            PyObject** item = PySequence_Fast_ITEMS(items);
+            for (std::size_t i = 0; i < nvr; i++) {
+                values[i] = PyObject_IsTrue(item[i]);
             }
-            Py_DECREF(refs);
+            Py_DECREF(items);
             clearLogBuffer();
         });
     }
@@ -457,22 +508,21 @@ public:
     {
         py_safe_run([this, &vr, nvr, &values](PyGILState_STATE gilState) {
             clearStrBuffer();
-            PyObject* vrs = PyList_New(nvr);
-            for (int i = 0; i < nvr; i++) {
-                PyList_SetItem(vrs, i, Py_BuildValue("i", vr[i]));
-            }
-            auto refs = PyObject_CallMethod(pInstance_, "get_string", "O", vrs);
-            Py_DECREF(vrs);
-            if (refs == nullptr) {
+            PyObject* items = returned(GET_STRING, vr, nvr);
+            if (items == nullptr) {
                 handle_py_exception("[getString] PyObject_CallMethod", gilState);
             }
-
-            for (int i = 0; i < nvr; i++) {
-                PyObject* value = PyUnicode_AsEncodedString(PyList_GetItem(refs, i), "utf-8", nullptr);
+            PyObject** item = PySequence_Fast_ITEMS(items);
+            for (std::size_t i = 0; i < nvr; i++) {
+                PyObject* value = PyUnicode_AsEncodedString(item[i], "utf-8", nullptr);
+                if (value == nullptr) {
+                    Py_DECREF(items);
+                    handle_py_exception("[getString] PyUnicode_AsEncodedString", gilState);
+                }
                 values[i] = PyBytes_AsString(value);
                 strBuffer.emplace_back(value);
             }
-            Py_DECREF(refs);
+            Py_DECREF(items);
             clearLogBuffer();
         });
     }
@@ -480,7 +530,7 @@ public:
     void GetFMUstate(fmi2FMUstate& state) override
     {
         py_safe_run([this, &state](PyGILState_STATE gilState) {
-            auto f = PyObject_CallMethod(pInstance_, "_get_fmu_state", nullptr);
+            PyObject* f = call(GET_FMU_STATE);
             if (f == nullptr) {
                 handle_py_exception("[_get_fmu_state] PyObject_CallMethod", gilState);
             }
@@ -493,10 +543,11 @@ public:
     {
         py_safe_run([this, &state](PyGILState_STATE gilState) {
             auto pyState = reinterpret_cast<PyObject*>(state);
-            auto f = PyObject_CallMethod(pInstance_, "_set_fmu_state", "(O)", pyState);
+            PyObject* f = call(SET_FMU_STATE, pyState);
             if (f == nullptr) {
                 handle_py_exception("[_set_fmu_state] PyObject_CallMethod", gilState);
             }
+            Py_DECREF(f); // flapfoil: pythonfmu 0.7 kept the result (None) at every fmi2SetFMUstate
             clearLogBuffer();
         });
     }
@@ -572,9 +623,12 @@ public:
 private:
     fmu_data data_;
 
-    PyObject* pClass_;
-    PyObject* pInstance_{};
-    PyObject* pMessages_{};
+    // flapfoil: mutable, so that the release after a fatal error forgets them (see cleanPyObject)
+    mutable PyObject* pClass_{};
+    mutable PyObject* pInstance_{};
+    mutable PyObject* pMessages_{};
+    // flapfoil: the instance's bound methods, each looked up on its first call (see method)
+    mutable PyObject* methods_[METHOD_COUNT]{};
 
     mutable std::vector<PyObject*> strBuffer;
     mutable std::vector<PyObject*> logStrBuffer;
@@ -582,6 +636,56 @@ private:
     std::string resourceLocation() const
     {
         return data_.resourceLocation;
+    }
+
+    // flapfoil: the bound method, looked up once per instance rather than by name at every call (NULL with an
+    // exception set when the slave has none, or its instance was released after a fatal error)
+    PyObject* method(Method m) const
+    {
+        if (methods_[m] == nullptr) {
+            if (pInstance_ == nullptr) {
+                PyErr_SetString(PyExc_RuntimeError, "the slave instance was released after an earlier fatal error");
+                return nullptr;
+            }
+            methods_[m] = PyObject_GetAttrString(pInstance_, methodNames[m]);
+        }
+        return methods_[m];
+    }
+
+    void forgetMethods() const
+    {
+        for (auto& m : methods_) {
+            Py_CLEAR(m);
+        }
+    }
+
+    // flapfoil: a vectorcall of the cached bound method with the arguments given (NULL with an exception set)
+    template <class... Args>
+    PyObject* call(Method m, Args... args) const
+    {
+        PyObject* bound = method(m);
+        if (bound == nullptr) return nullptr;
+        PyObject* argv[] = {nullptr, args...};
+        return PyObject_Vectorcall(bound, argv + 1, sizeof...(Args) | PY_VECTORCALL_ARGUMENTS_OFFSET, nullptr);
+    }
+
+    // flapfoil: what a getter returned for these references, as a sequence of at least nvr items whose items
+    // PySequence_Fast_ITEMS reads (the list itself when it is one), or NULL with an exception set
+    PyObject* returned(Method m, const fmi2ValueReference* vr, std::size_t nvr) const
+    {
+        PyObject* vrs = referenceList(vr, nvr);
+        if (vrs == nullptr) return nullptr;
+        PyObject* result = call(m, vrs);
+        Py_DECREF(vrs);
+        if (result == nullptr) return nullptr;
+        PyObject* items = PySequence_Fast(result, "the slave's getter returned no sequence");
+        Py_DECREF(result);
+        if (items != nullptr && PySequence_Fast_GET_SIZE(items) < static_cast<Py_ssize_t>(nvr)) {
+            PyErr_Format(PyExc_ValueError, "the slave's getter returned %zd values for %zu value references",
+                PySequence_Fast_GET_SIZE(items), nvr);
+            Py_CLEAR(items);
+        }
+        return items;
     }
 
     void log(fmi2Status s, const std::string& message) const
@@ -619,9 +723,12 @@ private:
         clearLogBuffer();
         clearLogStrBuffer();
         clearStrBuffer();
-        Py_XDECREF(pClass_);
-        Py_XDECREF(pInstance_);
-        Py_XDECREF(pMessages_);
+        forgetMethods();
+        // flapfoil: cleared, not only released: a call after a fatal error (which released them) finds none,
+        // and the destructor does not release them again
+        Py_CLEAR(pClass_);
+        Py_CLEAR(pInstance_);
+        Py_CLEAR(pMessages_);
     }
 
 
@@ -629,10 +736,12 @@ private:
     {
         const auto err = PyErr_Occurred();
         if (err != nullptr) {
-            cleanPyObject();
-
+            // flapfoil: the exception is taken before the clean-up, which forwards the messages the slave
+            // logged (Python code that pythonfmu 0.7 ran with the exception still set)
             PyObject *pExcType, *pExcValue, *pExcTraceback;
             PyErr_Fetch(&pExcType, &pExcValue, &pExcTraceback);
+
+            cleanPyObject();
 
             std::ostringstream oss;
             oss << "Fatal py exception encountered: ";
@@ -692,7 +801,10 @@ extern "C" {
 // Thus, use DllMain on Windows and __attribute__((destructor)) on Linux for signaling to the PyState about de-initialization.
 void finalizePythonInterpreter()
 {
-    pyState = nullptr;
+    // flapfoil: nothing.  It runs from .fini_array after pyState's own static destructor, so resetting the
+    // destroyed shared_ptr here released its control block a second time (heap corruption at 1 exit in 30-65;
+    // fmus/pythonfmu_fix.py, which makes pythonfmu's prebuilt library's copy return at once, tells the story).
+    // The static destructor alone does what is needed at unload.
 }
 }
 
