@@ -8,8 +8,9 @@ own set_real / get_real) is built once, and its FMU written twice, its Linux bin
 pythonfmu's prebuilt library in one and to the lean one in the other.  Both are loaded in this process and
 called as flapfoil's master calls a unit (ctypes.PyDLL, the GIL held, the arrays made once), the two
 interleaved batch by batch; the figure is the fastest batch's mean (the least disturbed by the machine's other
-work).  Beside them, the floors: the slave's Python method called directly with the lists the bridge builds (the Python work no bridge
-avoids), and fmi2GetRealStatus, a call that stays in C (ctypes and the shim).  What is left is the bridge's.
+work).  Beside them, the floors: the slave's Python method called directly, its lists made once (the Python
+work no bridge avoids), and fmi2GetRealStatus, a call that stays in C (ctypes and the shim).  What is left
+("bridge" columns: the call less both floors) is the library's.
 
 The machine is likely shared: a figure from one run alone means little; the ratios within a run do.
 """

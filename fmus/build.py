@@ -366,15 +366,16 @@ def compile_lean_bridge(model_identifier: str, fmus_dir=FMUS_DIR):
            f"{BRIDGE_VARIABLE}=prebuilt asks for it without this warning)")
     compiler = cxx_compiler()
     if compiler is None:
-        warnings.warn(f"{model_identifier}.fmu: no C++ compiler ($CXX{' = ' + repr(os.environ['CXX']) if os.environ.get('CXX') else ''}, "
-                      f"sysconfig CXX, c++ or g++) for pythonfmu's export library; {why}", RuntimeWarning,
-                      stacklevel=3)
+        chosen = f" = {os.environ['CXX']!r}" if os.environ.get("CXX", "").strip() else ""
+        warnings.warn(f"{model_identifier}.fmu: no C++ compiler ($CXX{chosen}, sysconfig CXX, c++ or g++) for "
+                      f"pythonfmu's export library; {why}", RuntimeWarning, stacklevel=3)
         return None
     folder = _bridge_dir(fmus_dir)
     include = sysconfig.get_paths()["include"]
-    command = compiler + ["-std=c++17", "-O2", "-shared", "-fPIC", "-DNDEBUG", "-I", str(folder / "src"),
-                          "-I", str(folder / "src" / "pythonfmu"), "-I", include]
-    h = hashlib.sha256(repr((command, sys.version, shutil.which(compiler[0]))).encode())
+    flags = ["-std=c++17", "-O2", "-shared", "-fPIC", "-DNDEBUG"]
+    command = compiler + flags + ["-I", str(folder / "src"), "-I", str(folder / "src" / "pythonfmu"), "-I", include]
+    # the sources' content, not their folder: a copy of them (a test's) is the same library
+    h = hashlib.sha256(repr((compiler, flags, include, sys.version, shutil.which(compiler[0]))).encode())
     for name in BRIDGE_SOURCES + BRIDGE_HEADERS:
         h.update(name.encode())
         h.update((folder / name).read_bytes())
