@@ -3,15 +3,15 @@ leaner call path (fmus/pythonfmu_export/), or pythonfmu's prebuilt one (FLAPFOIL
 compiler is found)."""
 
 import math
+import subprocess
+import sys
 import zipfile
 from importlib.metadata import distribution
 from pathlib import Path
 
-import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from fmu_helpers import Unit
 from flapfoil.fmus import build, pythonfmu_fix
 
 pytestmark = pytest.mark.skipif(build.c_compiler() is None, reason="no C compiler: no host shim, no library beside it")
@@ -46,6 +46,15 @@ def wings(tmp_path_factory):
     return built
 
 
+#: run in a child process: both FMUs in one process, as the comparison needs, but not in the test's (other tests
+#: count the embedded modules their own FMUs leave in sys.modules)
+DRIVE = r'''
+import math, sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+from fmu_helpers import Unit
+
+
 def drive(fmu, name):
     """A dynamic-stall run through stall in irregular waves, a state saved, restored and run again: every
     Real output at every step."""
@@ -75,6 +84,31 @@ def drive(fmu, name):
         w.close()
 
 
+a, b = drive(sys.argv[2], "lean"), drive(sys.argv[3], "prebuilt")
+assert a.shape == b.shape and np.isfinite(a).all() and np.ptp(a, axis=0).max() > 0, a
+print("OUTPUTS", a.shape[1], "STEPS", a.shape[0], "SAME" if np.array_equal(a, b) else f"DIFFER {np.abs(a - b).max()!r}")
+'''
+
+CONTROLLER = r'''
+import math, sys
+sys.path.insert(0, sys.argv[1])
+from fmu_helpers import Unit
+c = Unit(sys.argv[2], "ctl")
+c.start(law=0, feathering=0.5, wing_arm=15.0, theta_max=math.radians(10), theta_rate_max=math.radians(1000))
+c.set(heave_velocity=1.0, pitch_velocity=0.02, speed=5.0)
+c.slave.doStep(0.0, 0.05)
+print("THETA", repr(c.get("theta")[0]))
+c.close()
+'''
+
+
+def child(script, *args):
+    done = subprocess.run([sys.executable, "-c", script, str(Path(__file__).parent), *map(str, args)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout.split()
+
+
 @needs_cxx
 def test_the_lean_bridge_gives_the_numbers_of_pythonfmus_prebuilt_library_bit_for_bit(wings):
     lean, prebuilt = backend(wings["lean"], "Wing"), backend(wings["prebuilt"], "Wing")
@@ -83,9 +117,8 @@ def test_the_lean_bridge_gives_the_numbers_of_pythonfmus_prebuilt_library_bit_fo
     assert pythonfmu_fix.is_patched(lean) and pythonfmu_fix._finalizer_offset(lean) is not None
     # different content hashes: both load in one process, each its own embedded package
     assert read_model_description(str(wings["lean"])).version != read_model_description(str(wings["prebuilt"])).version
-    a, b = drive(wings["lean"], "lean"), drive(wings["prebuilt"], "prebuilt")
-    assert a.shape == b.shape and np.isfinite(a).all() and np.ptp(a, axis=0).max() > 0
-    assert np.array_equal(a, b)
+    out = child(DRIVE, wings["lean"], wings["prebuilt"])
+    assert out[:4] == ["OUTPUTS", out[1], "STEPS", "160"] and int(out[1]) >= 4 and out[4] == "SAME", out
 
 
 @needs_cxx
@@ -104,14 +137,8 @@ def test_with_cxx_naming_a_missing_compiler_the_fmu_gets_the_prebuilt_library_an
     # the FMU a build that asks for the prebuilt library makes: the same content hash, so one cache entry
     asked = build_with("controller", tmp_path / "asked", monkeypatch, FLAPFOIL_PYTHONFMU_BRIDGE="prebuilt")
     assert read_model_description(str(fmu)).version == read_model_description(str(asked)).version
-    c = Unit(fmu, "ctl")
-    try:
-        c.start(law=0, feathering=0.5, wing_arm=15.0, theta_max=math.radians(10), theta_rate_max=math.radians(1000))
-        c.set(heave_velocity=1.0, pitch_velocity=0.02, speed=5.0)
-        c.slave.doStep(0.0, 0.05)
-        assert c.get("theta")[0] == pytest.approx(0.5 * math.atan((1.0 - 15.0 * 0.02) / 5.0))
-    finally:
-        c.close()
+    out = child(CONTROLLER, fmu)
+    assert out[0] == "THETA" and float(out[1]) == pytest.approx(0.5 * math.atan((1.0 - 15.0 * 0.02) / 5.0))
 
 
 def test_a_compiler_that_fails_gives_the_prebuilt_library_and_a_warning_naming_the_command(tmp_path, monkeypatch):
