@@ -1,5 +1,6 @@
 """A minimal fmpy driver for single FMUs in tests (the orchestrator is the real master)."""
 
+import os
 import signal
 
 import numpy as np
@@ -99,3 +100,11 @@ def default_sigint():
 def ignored_sigint():
     """``preexec_fn``: SIGINT ignored, as a background job of a non-interactive shell gets it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def session_fmu_cache(tmp_path_factory):
+    """The FMU cache the session's tests share: one folder for every pytest-xdist worker of the session (builds
+    are atomic and keyed by content, so workers may fill it at once, and each FMU and the compiled bridge are
+    built once a session, not once a worker), the session's own folder without xdist."""
+    base = tmp_path_factory.getbasetemp()
+    return (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "flapfoil_cache"

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 
 from flapfoil.models.added_resistance import (compute_sections, gerritsma_beukelman, maruo_zero_speed,
                                               mean_added_resistance)
@@ -171,7 +172,7 @@ def test_nordforsk_limits_and_the_load_line_bow_height():
 
 @pytest.fixture()
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 def test_added_resistance_from_co_simulated_motions_matches_the_frequency_domain(fmu_cache):

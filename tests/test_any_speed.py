@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 
 from flapfoil.models.constants import GRAVITY, KNOT
 from flapfoil.models.hydrodynamic_database import default_database_path, load_database
@@ -43,7 +44,7 @@ BAND = BAND_MAX_NONDIMENSIONAL * math.sqrt(GRAVITY / L)  # the radiation fit's b
 
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
 
@@ -162,7 +163,7 @@ STEPS = 5
 
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ import sys
 import textwrap
 
 import pytest
+from fmu_helpers import session_fmu_cache
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
@@ -27,7 +28,7 @@ def fmus(tmp_path_factory):
     from flapfoil.orchestrator.fmu_cache import ensure_fmu
 
     before = os.environ.get("FLAPFOIL_CACHE")
-    os.environ["FLAPFOIL_CACHE"] = str(tmp_path_factory.getbasetemp() / "flapfoil_cache")
+    os.environ["FLAPFOIL_CACHE"] = str(session_fmu_cache(tmp_path_factory))
     try:
         return {u: ensure_fmu(u) for u in UNITS}
     finally:

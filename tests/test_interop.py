@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
@@ -26,7 +27,7 @@ SETS = ["simulation.duration=60", "sea.hs=3.0", "sea.seed=7", "controller.feathe
 
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 def jacobi_reference(scenario):

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fmu_helpers import controller_fmu
+from fmu_helpers import controller_fmu, session_fmu_cache
 from flapfoil.orchestrator.cli import main
 from flapfoil.orchestrator.scenario import load_scenario
 
@@ -33,7 +33,7 @@ QUICK = ["--set", "simulation.duration=30", "--set", "simulation.compare_without
 
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 def scenario(tmp_path, text, name="s.yaml"):

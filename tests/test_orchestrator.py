@@ -5,6 +5,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 import xarray as xr
 
 from flapfoil.models.coupled_frequency_domain import coupled_raos, spectral_statistics
@@ -21,7 +22,7 @@ SCENARIOS = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenari
 
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 def time_domain_statistics(scenario):

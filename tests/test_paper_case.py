@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 
 from flapfoil.models.controllers import PaperPitchLaw, StateFeedbackPitch
 from flapfoil.models.lift_curves import LADSON, PROFILE_DRAG_NACA0012, AIRFOIL_DIR, _read_table
@@ -128,7 +129,7 @@ def test_every_option_reaches_the_fmus_and_they_run_the_models_bit_for_bit(tmp_p
     from flapfoil.orchestrator.master import CoSimulation
     from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
 
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
     sets = ["simulation.duration=60", "simulation.compare_without_wing=false", "wing.inflow=hull_motion",
             "wing.lift_normal_to=chord", "wing.dynamic_pressure=forward_speed", "wing.drag=parametric",
             "controller.angle_reference=absolute", "controller.measures=inflow"]
@@ -220,7 +221,7 @@ def default_case(tmp_path_factory):
     from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
 
     old = os.environ.get("FLAPFOIL_CACHE")
-    os.environ["FLAPFOIL_CACHE"] = str(tmp_path_factory.getbasetemp() / "flapfoil_cache")
+    os.environ["FLAPFOIL_CACHE"] = str(session_fmu_cache(tmp_path_factory))
     try:
         scenario = load_scenario(SCENARIOS / "paper_ss5_10p6kn.yaml")
         sim = CoSimulation(scenario, check_against_hull(scenario))
@@ -276,7 +277,7 @@ def test_regular_wave_at_the_with_wing_heave_peak_gives_the_frequency_domain_red
     from flapfoil.orchestrator.kinds.wing import model_wing
     from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
 
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
     scenario = load_scenario(SCENARIOS / "regular_resonance.yaml")
     db = check_against_hull(scenario)
     sim = CoSimulation(scenario, db)

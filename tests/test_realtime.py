@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 
 from flapfoil.orchestrator.lifecycle import RealTimePacer
 
@@ -42,7 +43,7 @@ def test_a_paced_run_takes_its_time_and_gives_the_same_numbers(tmp_path_factory,
     from flapfoil.orchestrator.results import summarise
     from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
 
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
     paper = Path(__file__).resolve().parents[1] / "scenarios" / "paper_ss5_10p6kn.yaml"
     sets = ["simulation.duration=6", "sea.ramp=2", "simulation.compare_without_wing=false"]
     free = load_scenario(paper, sets)

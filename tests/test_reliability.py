@@ -15,7 +15,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fmu_helpers import controller_fmu
+from fmu_helpers import controller_fmu, session_fmu_cache
 from flapfoil.orchestrator.cli import main
 from flapfoil.orchestrator.results import _atomic_write
 from flapfoil.orchestrator.scenario import ScenarioError, check_against_hull, load_scenario, scenario_from_dict
@@ -26,7 +26,7 @@ PAPER = SCENARIOS / "paper_ss5_10p6kn.yaml"
 
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 BAD = [

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 
 from flapfoil.models import run_transfer_functions as rtf
 from flapfoil.models.waves import SeaState
@@ -22,7 +23,7 @@ RUN_KEYS = ("added_resistance_N", "added_resistance_without_wing_N", "slamming_p
 
 @pytest.fixture()
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 def _sea(speed):

@@ -4,6 +4,7 @@ scenario's ``ship.form`` (docs/hull_pipeline.md, "Calm-water resistance")."""
 from pathlib import Path
 
 import pytest
+from fmu_helpers import session_fmu_cache
 
 from flapfoil.models.calm_water_resistance import builtin_particulars, form_sensitivity, holtrop_mennen, with_form
 from flapfoil.models.constants import KNOT
@@ -91,7 +92,7 @@ def test_ship_form_in_a_scenario_and_its_errors():
 
 @pytest.fixture()
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 def test_a_run_takes_the_scenarios_form_for_its_calm_water_resistance(fmu_cache, paper_db):

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 
 from flapfoil.orchestrator.results import BALANCE_KEYS, COHERENCE_KEYS, RUN_CRITERIA
 
@@ -62,7 +63,7 @@ def runs(tmp_path_factory):
     from flapfoil.orchestrator.scenario import check_against_hull, load_scenario, scenario_from_dict
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+        mp.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
         out = {}
         for name in SHIPPED:
             scenario = load_scenario(SCENARIOS / f"{name}.yaml", SETS)

@@ -4,6 +4,8 @@ import json
 
 import numpy as np
 import pytest
+
+from fmu_helpers import session_fmu_cache
 import xarray as xr
 
 from flapfoil.orchestrator.run import run_scenario
@@ -15,7 +17,7 @@ SCENARIOS = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenari
 
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 def test_four_case_sweep_on_two_workers_with_a_failing_case_and_resume(tmp_path):

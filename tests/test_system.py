@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 
 import scenario_baselines as baselines
 from flapfoil.orchestrator.cli import main
@@ -23,7 +24,7 @@ BASELINES = baselines.BASELINES
 
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 @pytest.mark.parametrize("algorithm", sorted(baselines.ALGORITHMS))

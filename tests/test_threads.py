@@ -5,6 +5,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from fmu_helpers import session_fmu_cache
 from threadpoolctl import threadpool_info
 
 from flapfoil.orchestrator.master import CoSimulation
@@ -16,7 +17,7 @@ PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_ss5_10p6kn.ya
 
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 def _threads_seen(monkeypatch, env=None):

@@ -13,6 +13,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+from fmu_helpers import session_fmu_cache
 
 from flapfoil.orchestrator import kinds
 
@@ -43,7 +44,7 @@ print(json.dumps({"status": record.status, "order": sim.last_order.units, "steps
 @pytest.fixture(autouse=True)
 def fmu_cache(tmp_path_factory, monkeypatch):
     # the child processes inherit it: their FMUs (ActuatorLag's too) go to the test's cache, not the user's
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path_factory.getbasetemp() / "flapfoil_cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
 
 
 @pytest.fixture(scope="module")

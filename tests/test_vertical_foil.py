@@ -5,6 +5,7 @@ import sys
 
 import numpy as np
 import pytest
+from fmu_helpers import session_fmu_cache
 
 from fmu_helpers import Unit
 from flapfoil.fmus.build import build_fmu
@@ -94,13 +95,14 @@ def test_foil_controller_fmu_commands_the_laws_theta(fmus):
     u.close()
 
 
-def test_bow_quartering_scenario_runs_through_the_system_master_and_the_foil_reduces_roll(tmp_path, monkeypatch):
+def test_bow_quartering_scenario_runs_through_the_system_master_and_the_foil_reduces_roll(tmp_path, tmp_path_factory,
+                                                                                        monkeypatch):
     from pathlib import Path
 
     from flapfoil.orchestrator.run import run_scenario
     from flapfoil.orchestrator.scenario import load_scenario
 
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
     path = Path(__file__).resolve().parents[1] / "scenarios" / "vertical_foil_bow_quartering.yaml"
     scenario = load_scenario(path, ["simulation.duration=300", "sea.components=80"])
     summary, dataset, _ = run_scenario(scenario, tmp_path / "out", progress=False, source=str(path))
@@ -115,7 +117,7 @@ def test_bow_quartering_scenario_runs_through_the_system_master_and_the_foil_red
 
 
 def test_co_simulation_roll_in_small_waves_is_the_frequency_domain_models_with_and_without_the_foil(monkeypatch,
-                                                                                                     tmp_path):
+                                                                                                     tmp_path_factory):
     # the scenario in small waves (Hs 0.5 m) with linear viscous roll damping: the co-simulation's roll, with
     # and without the foil, against the frequency-domain model of the same realisation (each component's
     # RAO: lateral_raos with the autopilot's and the linearised foil's terms, the anti-roll term included),
@@ -129,7 +131,7 @@ def test_co_simulation_roll_in_small_waves_is_the_frequency_domain_models_with_a
     from flapfoil.orchestrator.master import CoSimulation, sea_components
     from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
 
-    monkeypatch.setenv("FLAPFOIL_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
     b44 = 5.0e5
     path = Path(__file__).resolve().parents[1] / "scenarios" / "vertical_foil_bow_quartering.yaml"
     scenario = load_scenario(path, ["simulation.duration=900", "sea.hs=0.5", "ship.roll_damping=linear",
