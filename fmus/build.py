@@ -338,18 +338,23 @@ def compile_host_shim(model_identifier: str, backend: str, runtime: PythonRuntim
                               f"-DFLAPFOIL_PYTHON_VERSION={_c_string(runtime.version)}",
                               f"-DFLAPFOIL_PYTHON_EXECUTABLE={_c_string(runtime.executable)}",
                               "-o", str(out), str(Path(fmus_dir) / HOST_SHIM), "-ldl", "-lpthread"]
-        try:
-            done = subprocess.run(command, capture_output=True, text=True, timeout=120)
-        except (OSError, subprocess.TimeoutExpired) as err:
-            done, reason = None, str(err)
-        else:
-            reason = done.stderr.strip()[-2000:]
-        if done is None or done.returncode != 0 or not out.is_file():
+        data, reason = _compiled(command, out, timeout=120)
+        if data is None:
             warnings.warn(f"{model_identifier}.fmu: the host shim did not compile ({shlex.join(command)}: {reason}); "
                           f"the FMU keeps pythonfmu's library as its Linux binary, which hosts that are not Python "
                           f"can load only with libpython preloaded", RuntimeWarning, stacklevel=2)
-            return None
-        return out.read_bytes()
+        return data
+
+
+def _compiled(command, out, timeout):
+    """(the bytes the compiler ``command`` wrote to ``out``, None) or (None, why it did not)."""
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    except (OSError, subprocess.TimeoutExpired) as err:
+        return None, str(err)
+    if done.returncode != 0 or not out.is_file():
+        return None, done.stderr.strip()[-2000:]
+    return out.read_bytes(), ""
 
 
 #: {(compiler, sources' hash, Python headers): library bytes}: the lean bridge is the same for every FMU
@@ -390,17 +395,11 @@ def compile_lean_bridge(model_identifier: str, fmus_dir=FMUS_DIR):
     with tempfile.TemporaryDirectory(prefix="flapfoil_bridge_") as tmp:
         out = Path(tmp) / "libpythonfmu-export.so"
         full = command + ["-o", str(out)] + [str(folder / f) for f in BRIDGE_SOURCES] + ["-lpthread"]
-        try:
-            done = subprocess.run(full, capture_output=True, text=True, timeout=600)
-        except (OSError, subprocess.TimeoutExpired) as err:
-            done, reason = None, str(err)
-        else:
-            reason = done.stderr.strip()[-2000:]
-        if done is None or done.returncode != 0 or not out.is_file():
+        data, reason = _compiled(full, out, timeout=600)
+        if data is None:
             warnings.warn(f"{model_identifier}.fmu: pythonfmu's export library did not compile "
                           f"({shlex.join(full)}: {reason}); {why}", RuntimeWarning, stacklevel=3)
             return None
-        data = out.read_bytes()
     try:  # a cache that cannot be written costs the next build a compilation, nothing else
         cached.parent.mkdir(parents=True, exist_ok=True)
         partial = cached.with_name(f"{cached.name}.{os.getpid()}.tmp")

@@ -186,6 +186,18 @@ def test_foil_tank_command_prints_json_rows_over_a_wide_strouhal_range(tmp_path,
     assert main(["foil", "tank", "--chord", "0.1", "--st", "0.2"]) == 2  # a chord without a span
 
 
+class FakeDatabase:
+    """What wing_parameters and CoSimulation read of a hydrodynamic database, at one speed [m/s]."""
+
+    def __init__(self, speed):
+        self.dataset = type("D", (), {"attrs": {"rho": 1025.0, "length_m": 50.0}})()
+        self.speeds = np.array([speed])
+        self.rotation_centre = (0.0, -1.0)
+
+    def resolve_speed(self, speed, key):  # the database speed the master runs at: the scenario's
+        return speed
+
+
 def test_dynamic_stall_scenario_and_its_wing_parameters():
     from pathlib import Path
 
@@ -198,17 +210,10 @@ def test_dynamic_stall_scenario_and_its_wing_parameters():
     assert (scenario.wing.lift_model, scenario.wing.unsteady, scenario.wing.reynolds) == \
         ("naca0012_dynamic_stall", True, None)
 
-    class Db:  # what wing_parameters reads of the hydrodynamic database
-        dataset = type("D", (), {"attrs": {"rho": 1025.0, "length_m": 50.0}})()
-        speeds = np.array([scenario.ship.speed])
-        rotation_centre = (0.0, -1.0)
-
-        def resolve_speed(self, speed, key):  # the database speed the master runs at: the scenario's
-            return speed
-
-    params = wing_parameters(CoSimulation(scenario, Db()))
+    params = wing_parameters(CoSimulation(scenario, FakeDatabase(scenario.ship.speed)))
     assert params["lift_model"] == 2 and params["reynolds"] == 0.0  # 0: the FMU computes U c_mac / nu
-    assert wing_parameters(CoSimulation(load_scenario(path, ["wing.reynolds=2e6"]), Db()))["reynolds"] == 2e6
+    db = FakeDatabase(scenario.ship.speed)
+    assert wing_parameters(CoSimulation(load_scenario(path, ["wing.reynolds=2e6"]), db))["reynolds"] == 2e6
     with pytest.raises(ScenarioError, match="reynolds"):
         load_scenario(path, ["wing.reynolds=500"])
 
@@ -223,15 +228,7 @@ def test_a_scenario_that_names_no_lift_model_runs_the_naca0012_section_with_dyna
     scenario = scenario_from_dict({"name": "mine", "ship": {"speed_kn": 10.6}})
     assert scenario.wing.lift_model == "naca0012_dynamic_stall"
 
-    class Db:  # what wing_parameters reads of the hydrodynamic database
-        dataset = type("D", (), {"attrs": {"rho": 1025.0, "length_m": 50.0}})()
-        speeds = np.array([scenario.ship.speed])
-        rotation_centre = (0.0, -1.0)
-
-        def resolve_speed(self, speed, key):  # the database speed the master runs at: the scenario's
-            return speed
-
-    assert wing_parameters(CoSimulation(scenario, Db()))["lift_model"] == 2
+    assert wing_parameters(CoSimulation(scenario, FakeDatabase(scenario.ship.speed)))["lift_model"] == 2
     # the shipped scenarios: the paper's case and those whose point is its numbers name linear lift (by
     # extends), the stall, dynamic-stall and state-feedback scenarios their own; every unit of a system too
     scenarios = Path(__file__).resolve().parents[1] / "scenarios"

@@ -133,15 +133,15 @@ def system_data(data, source="scenario"):
     return data, system
 
 
-def _role(unit):
+def _role(entry):
+    """The kind whose place a ``system.units`` entry takes in the ship (kinds.role_of of it)."""
     from flapfoil.orchestrator import kinds
 
-    kind = kinds.get(unit.get("kind", "fmu"))
-    return kinds.get(kind.acts_as(_AsUnit(unit))) if kind.acts_as(_AsUnit(unit)) else kinds.NO_ROLE
+    return kinds.role_of(_AsUnit(entry))
 
 
 class _AsUnit:
-    """A unit entry of a system section, as UnitKind.acts_as reads it."""
+    """A unit entry of a system section, as kinds.role_of reads a unit."""
 
     def __init__(self, entry):
         self.role = entry.get("role")
