@@ -107,12 +107,21 @@ UNITS = {
                                   False),
     "sensor": UnitSpec("sensor", "sensor_slave.py", "Sensor", ("sensors.py",), True),
     "actuator": UnitSpec("actuator", "actuator_slave.py", "Actuator", ("actuators.py",), True),
+    "surge": UnitSpec("surge", "surge_slave.py", "Surge", ("constants.py", "waves.py", "calm_water_resistance.py",
+                                                            "surge.py"), False),
+    "propeller": UnitSpec("propeller", "propeller_slave.py", "Propeller", ("constants.py", "waves.py", "propeller.py"),
+                          True),
+    "machinery": UnitSpec("machinery", "machinery_slave.py", "Machinery", ("machinery.py",), False),
+    "propulsion_controller": UnitSpec("propulsion_controller", "propulsion_controller_slave.py",
+                                      "PropulsionController", ("machinery.py",), True),
 }
 #: data files the embedded models read, relative to models/
 DATA_FILES = {"lift_curves.py": ("data/airfoils/naca0012_ladson1988_Re6e6_80grit.csv",
                                  "data/airfoils/naca0012_sheldahl_klimas_Re360k.csv",
                                  "data/airfoils/naca0012_neuralfoil_polars.csv"),
-              "dynamic_stall.py": ("data/airfoils/naca0012_leishman_beddoes_params.csv",)}
+              "dynamic_stall.py": ("data/airfoils/naca0012_leishman_beddoes_params.csv",),
+              "propeller.py": ("data/published/wageningen_b_series_kt_kq.csv",
+                               "data/published/wageningen_b_series_reynolds_correction.csv")}
 
 
 def source_hash(spec: UnitSpec, models_dir=MODELS_DIR, fmus_dir=FMUS_DIR) -> str:

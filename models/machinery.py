@@ -254,3 +254,25 @@ class SetpointController:
     def step(self, measurement, dt):
         """The shaft speed setpoint [rad/s] for the governor from the measured power [W] or ship speed [m/s]."""
         return self.feedforward + self.pi.step(self.setpoint - measurement, dt)
+
+
+def outer_loop_gains(kind, shaft_speed, brake_power, ship_speed, surge_time_constant, governor_bandwidth,
+                     speed_loop_speed_up=4.0):
+    """(kp, ki) of the outer loop about the calm-water point.
+
+    Ship speed: the plant is the surge lag, du/dOmega ~ u / Omega at a held advance ratio with time constant
+    tau = (m + A11) / (dR/du); a PI whose zero cancels that pole (ki = kp / tau) closes the loop as a first-order
+    lag of time constant tau / ``speed_loop_speed_up``: kp = speed_loop_speed_up Omega / u.  The governor
+    (bandwidth ~4 rad/s) is far faster than that (tau ~ 100 s for the paper's ship), so the shaft follows.
+    Power: P_B ~ Omega^3 through the governor's lag (1 / bandwidth); an integrator alone, critically damped
+    on that lag: ki = bandwidth Omega / (12 P_B)."""
+    _positive("shaft_speed", shaft_speed, "the calm-water shaft speed [rad/s]")
+    if kind == "power":
+        _positive("brake_power", brake_power, "the calm-water brake power [W]")
+        return 0.0, governor_bandwidth * shaft_speed / (12.0 * brake_power)
+    if kind == "ship_speed":
+        _positive("ship_speed", ship_speed, "the calm-water ship speed [m/s]")
+        _positive("surge_time_constant", surge_time_constant, "the surge time constant [s]")
+        kp = speed_loop_speed_up * shaft_speed / ship_speed
+        return kp, kp / surge_time_constant
+    raise ValueError(f"kind = {kind!r}: expected 'power' or 'ship_speed'")

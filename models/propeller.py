@@ -320,6 +320,12 @@ class AxialWaveVelocity:
             u, eta = block[m]
         return float(u), float(eta)
 
+    def snapshot(self):
+        return self._sums.snapshot()
+
+    def restore(self, snap):
+        self._sums.restore(snap)
+
 
 #: Fossen's MSS publishes these for the REMUS 100's propeller (cybergalactic/MSS, CRAFT/AUV/models/remus100.m,
 #: computed with his wageningen.m): (Z, A_E/A_0, P/D, J, K_T, K_Q), to the 4 decimals printed

@@ -62,7 +62,9 @@ def holtrop_mennen_resistance(particulars, version="1984", step=0.005):
     method's limit Fn = 0.4 (its ``max_speed``) and interpolated linearly (the formula is smooth: the
     interpolation's error, R'' h^2 / 8, is below 1e-5 of R above 1 m/s at the default step, 5e-4 at
     0.1-0.5 m/s; three evaluations of the formula per surge step would be the surge unit's main cost).  Below 0.1 m/s linear to zero at rest (the
-    method's Reynolds number is undefined at rest, and a ship there has no resistance to speak of)."""
+    method's Reynolds number is undefined at rest, and a ship there has no resistance to speak of); astern
+    (u < 0, the sea's drift force above the thrust) -R(-u), the hull's resistance the same either way (an
+    approximation: a ship's resistance astern is of that order, not zero, which would let it run away)."""
     from .calm_water_resistance import holtrop_mennen
     from .constants import GRAVITY
 
@@ -73,8 +75,8 @@ def holtrop_mennen_resistance(particulars, version="1984", step=0.005):
 
     def resistance(u):
         if not 0.0 <= u <= max_speed:
-            if u < 0.0:
-                return 0.0
+            if u < 0.0:  # pushed astern (a wave group's drift force above the thrust): resisted the same way
+                return -resistance(-u)
             raise ValueError(f"speed = {u!r} m/s: above {max_speed:.4g} m/s, Fn = 0.4, the limit of the "
                              "Holtrop-Mennen formulas implemented")
         i = min(int((u - 0.1) / step) + 1, len(grid_list) - 2) if u >= 0.1 else 0
@@ -112,10 +114,9 @@ class Surge:
         return (1.0 - self.thrust_deduction) * propeller_thrust + foil_thrust - self.resistance(speed) - wave_resistance
 
     def resistance_slope(self, speed):
-        """dR/du [N s/m] by a central difference (one-sided near rest)."""
+        """dR/du [N s/m] by a central difference (R is continuous through rest: -R(-u) astern)."""
         du = max(1e-4 * abs(speed), 1e-4)
-        lo = max(speed - du, 0.0)
-        return (self.resistance(speed + du) - self.resistance(lo)) / (speed + du - lo)
+        return (self.resistance(speed + du) - self.resistance(speed - du)) / (2.0 * du)
 
     def step(self, dt, propeller_thrust, foil_thrust=0.0, wave_resistance=0.0):
         """Advance ``dt`` [s] with the forces held; returns the new speed [m/s]."""

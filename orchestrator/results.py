@@ -145,6 +145,8 @@ def summarise(record, sim, wing_arm=None, bare=None):
                           for k, v in _lateral_statistics(b).items()})
             if wing_arm is not None:
                 s["wing_vertical_significant_without_foil_m"] = 4 * float(np.std(b["heave"] - wing_arm * b["pitch"]))
+        for name, unit in system.units.items():  # what a kind computes of the whole run (the propulsion's)
+            s.update(kinds.kind_of(unit).run_statistics(name, unit, sim, c, b))
         if not record.failed:
             try:
                 s.update(resistance_and_seakeeping(sim, s, c, b, record_step=dt))

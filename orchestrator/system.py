@@ -235,7 +235,7 @@ def ship_system(scenario, source="scenario") -> System:
     units = {"hull": Unit("hull", "hull")}
     conns = []
     if not scenario.wing.enabled:
-        return System(units, conns, source)
+        return with_propulsion(scenario, System(units, conns, source))
     fmu = scenario.controller.fmu
     if fmu is None:
         units["controller"] = Unit("controller", "controller")
@@ -250,4 +250,33 @@ def ship_system(scenario, source="scenario") -> System:
     conns += [Connection("controller", "theta", "wing", "theta"),
               Connection("wing", "heave_force", "hull", "external_heave_force"),
               Connection("wing", "pitch_moment", "hull", "external_pitch_moment")]
-    return System(units, conns, source)
+    return with_propulsion(scenario, System(units, conns, source))
+
+
+#: the ship's propulsion in the template: (unit, kind), and the connections among them and to the hull
+PROPULSION_UNITS = (("surge", "surge"), ("machinery", "machinery"), ("propeller", "propeller"),
+                    ("propulsion_controller", "propulsion_controller"))
+PROPULSION_CONNECTIONS = ("hull.heave -> propeller.heave", "hull.pitch -> propeller.pitch",
+                          "machinery.shaft_speed -> propeller.shaft_speed",
+                          "surge.ship_speed -> propeller.ship_speed",
+                          "propeller.propeller_torque -> machinery.propeller_torque",
+                          "propeller.propeller_thrust -> surge.propeller_thrust",
+                          "propulsion_controller.shaft_speed_setpoint -> machinery.shaft_speed_setpoint",
+                          "machinery.brake_power -> propulsion_controller.brake_power",
+                          "surge.ship_speed -> propulsion_controller.ship_speed")
+
+
+def with_propulsion(scenario, system: System) -> System:
+    """The system with the ship's propulsion when the scenario's ``propulsion.mode`` asks for it (surge,
+    machinery, propeller, operating mode; every foil's thrust into the surge), else the system as it is."""
+    section = getattr(scenario, "propulsion", None)
+    if section is None or section.mode is None:
+        return system
+    for name, kind in PROPULSION_UNITS:
+        system.units[name] = Unit(name, kind)
+    for text in PROPULSION_CONNECTIONS:
+        system.connections.append(Connection(*parse_connection(text, system.source)))
+    for name, unit in list(system.units.items()):
+        if kinds.role_of(unit).foil:
+            system.connections.append(Connection(name, "thrust", "surge", "foil_thrust"))
+    return system

@@ -32,7 +32,9 @@ SETS = [f"simulation.duration={DURATION}", "simulation.output_interval=0.05", "o
 #: built-in paper law, long-crested head seas) and the bare hull in head seas
 REFERENCE_SYSTEMS = {"paper_ss5_10p6kn", "paper_ss5_12p9kn", "paper_ss5_10p6kn_no_wing", "paper_ss5_12p9kn_no_wing",
                      "paper_assumptions_10p6kn", "paper_assumptions_12p9kn", "small_waves_linear", "regular_wave",
-                     "regular_resonance", "two_foils_10p6kn"}
+                     "regular_resonance", "two_foils_10p6kn",
+                     # the paper's case with its own propulsion: surge only, the reference's heave and pitch
+                     "paper_ss5_constant_power", "paper_ss5_constant_speed"}
 #: keys of the run's set-up, equal between runs of the same step, ramp, duration and hull
 SET_UP = {"simulated_time_s", "statistics_from_s", "macro_step_s", "statistics_windows", "freeboard_fp_m",
           "wing_mean_chord_m", "calm_water_resistance_N"}
@@ -97,6 +99,9 @@ def test_no_key_is_the_bow_wing_head_sea_cases_unless_the_system_is_that_case(ru
         if name in (PAPER, USER_FMU):  # the user's FMU is the paper law itself: its run is the paper case's
             continue
         same_bare_hull = scenario.ship == paper_scenario.ship and scenario.sea == paper_scenario.sea
+        if (scenario.propulsion.mode is not None and same_bare_hull and scenario.wing == paper_scenario.wing
+                and scenario.controller == paper_scenario.controller):
+            continue  # the paper case with its own propulsion: the surge acts on neither heave nor pitch
         for k, v in _numbers(s).items():
             if v == 0.0 or paper.get(k) != v or k in SET_UP:
                 continue

@@ -32,6 +32,10 @@ BUILT_IN = {
     "fmu": "flapfoil.orchestrator.kinds.foreign_fmu:ForeignFMU",
     "sensor": "flapfoil.orchestrator.kinds.sensor:Sensor",
     "actuator": "flapfoil.orchestrator.kinds.actuator:Actuator",
+    "surge": "flapfoil.orchestrator.kinds.propulsion:SurgeKind",
+    "propeller": "flapfoil.orchestrator.kinds.propulsion:PropellerKind",
+    "machinery": "flapfoil.orchestrator.kinds.propulsion:MachineryKind",
+    "propulsion_controller": "flapfoil.orchestrator.kinds.propulsion:PropulsionControllerKind",
 }
 
 
@@ -147,6 +151,12 @@ class UnitKind:
     def statistics(self, name, unit, scenario, columns):
         """What a unit of this kind adds to the summary: {key: value} from the run's recorded columns after the
         ramp ({variable: values}; the system's, with one foil; the unit's own, with several)."""
+        return {}
+
+    def run_statistics(self, name, unit, sim, columns, bare):
+        """What a unit of this kind adds to the summary from the whole run: ``columns`` the run's recorded
+        columns after the ramp ({variable: values}), ``bare`` the run without the foils' (None: no such run),
+        ``sim`` the run's CoSimulation (its scenario and database).  Called for every unit of every system."""
         return {}
 
     def reference_foil(self, name, unit, scenario):

@@ -1,0 +1,346 @@
+"""The ship's own propulsion, four kinds sharing the section ``propulsion:``: surge (Surge.fmu), the propeller
+(Propeller.fmu), the engine and shaft with its governor (Machinery.fmu), and the operating mode
+(PropulsionController.fmu).  The ship template adds them when the scenario's ``propulsion.mode`` is given
+(orchestrator/system.py); docs/propulsion.md.
+
+The propeller and engine are sized for the hull's calm-water resistance at ``design_speed_kn``
+(models/operating_point.size_propulsion); a run starts at the calm-water operating point of its setting.  The
+foils and their controllers keep the nominal speed (``ship.speed_kn``), as the hull's linear seakeeping does.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+from dataclasses import asdict
+from typing import Literal, Optional
+
+from pydantic import Field
+
+from flapfoil.fmus.build import UNITS
+from flapfoil.models.constants import KNOT
+
+from ..sea import sea_parameters
+from ..sections import ScenarioError, Section
+from . import UnitKind
+
+MODE_CODES = {"constant_shaft_speed": 0, "constant_power": 1, "constant_speed": 2}
+
+
+class PropulsionSection(Section):
+    """The ship's propulsion (``propulsion:``): given a ``mode``, the ship template adds surge, a propeller, the
+    machinery and the operating mode's controller; without one the ship runs at its constant speed."""
+
+    mode: Optional[Literal["constant_power", "constant_speed", "constant_shaft_speed"]] = Field(
+        default=None, description="what is held: the engine's brake power, the ship speed, or the shaft speed "
+                                  "(default: no propulsion, the speed a constant)")
+    design_speed_kn: float = Field(default=10.6, gt=0, le=40, description="the calm-water speed the propeller "
+                                   "and engine are sized for [kn] (models/operating_point.size_propulsion)")
+    brake_power_kW: Optional[float] = Field(default=None, gt=0, description="constant_power: the brake power "
+                                            "held [kW] (default: the calm-water brake power at the design speed)")
+    ship_speed_kn: Optional[float] = Field(default=None, gt=0, description="constant_speed: the ship speed "
+                                           "held [kn] (default: the design speed)")
+    shaft_speed_rpm: Optional[float] = Field(default=None, gt=0, description="constant_shaft_speed: the shaft "
+                                             "speed held [rpm] (default: the design point's)")
+    governor_bandwidth: float = Field(default=4.0, gt=0, le=50, description="the shaft-speed governor's "
+                                      "closed-loop bandwidth [rad/s]")
+    wave_inflow: bool = Field(default=True, description="the incident wave's axial velocity at the propeller")
+    added_resistance_method: Literal["gerritsma_beukelman", "gerritsma_beukelman_faltinsen", "snnm"] = Field(
+        default="gerritsma_beukelman", description="the added resistance R_waves the surge takes, its mean and "
+        "Newman's slow variation (the balance's headline method by default)")
+
+
+@functools.lru_cache(maxsize=8)
+def _design(particulars_json, design_speed):
+    from flapfoil.models.calm_water_resistance import ResistanceParticulars
+    from flapfoil.models.operating_point import size_propulsion
+
+    return size_propulsion(ResistanceParticulars(**json.loads(particulars_json)), design_speed)
+
+
+def particulars(sim):
+    from flapfoil.models.resistance_balance import hull_particulars
+
+    p = hull_particulars(sim.db, None, sim.scenario.ship.form.overrides())
+    if p is None:
+        raise ScenarioError(f"key 'propulsion': hull {sim.scenario.ship.hull!r} has no Holtrop-Mennen "
+                            "particulars; expected a hull with them (its mesh or its database)")
+    return p
+
+
+def propulsion_design(sim):
+    """(particulars, the design dict of size_propulsion, the calm-water operating point at the setting, the
+    setting in SI, the surge's mass and added mass)."""
+    from flapfoil.models.operating_point import operating_point, speed_at_delivered_power
+    from flapfoil.models.surge import holtrop_mennen_resistance, soding_surge_added_mass
+
+    s = sim.scenario.propulsion
+    if s.mode is None:
+        raise ScenarioError("key 'propulsion.mode': None; expected constant_power, constant_speed or "
+                            "constant_shaft_speed for a system with propulsion units")
+    p = particulars(sim)
+    d = _design(json.dumps(asdict(p), sort_keys=True), s.design_speed_kn * KNOT)
+    sp, t, eta = d["ship_propeller"], d["factors"].thrust_deduction, d["gearbox_efficiency"] * d["shaft_efficiency"]
+    resistance = holtrop_mennen_resistance(p, d["version"])
+    max_shaft = 1.05 * d["mcr_engine_speed_rad_s"] / d["gear_ratio"]
+    if s.mode == "constant_power":
+        setting = (s.brake_power_kW * 1e3 if s.brake_power_kW is not None else d["brake_power_W"])
+        if setting > d["mcr_power_W"]:
+            raise ScenarioError(f"key 'propulsion.brake_power_kW': {setting / 1e3:.6g} kW is above the engine's "
+                                f"reach; expected 0 to {d['mcr_power_W'] / 1e3:.6g} kW (its MCR)")
+        u = speed_at_delivered_power(sp, t, resistance, setting * eta)
+    elif s.mode == "constant_speed":
+        u = setting = (s.ship_speed_kn * KNOT if s.ship_speed_kn is not None else s.design_speed_kn * KNOT)
+        reach = speed_at_delivered_power(sp, t, resistance, d["mcr_power_W"] * eta)
+        if u > reach:
+            raise ScenarioError(f"key 'propulsion.ship_speed_kn': {u / KNOT:.6g} kn is above the engine's reach; "
+                                f"expected 0 to {reach / KNOT:.4g} kn (its MCR in calm water)")
+    else:
+        from flapfoil.models.operating_point import speed_at_shaft_speed
+
+        setting = (s.shaft_speed_rpm * math.pi / 30 if s.shaft_speed_rpm is not None
+                   else d["operating_point"].shaft_speed)
+        if setting > max_shaft:
+            raise ScenarioError(f"key 'propulsion.shaft_speed_rpm': {setting * 30 / math.pi:.6g} rpm is above the "
+                                f"engine's reach; expected 0 to {max_shaft * 30 / math.pi:.6g} rpm (its overspeed "
+                                "limit through the gearbox)")
+        u = speed_at_shaft_speed(sp, t, resistance, setting)
+    op = operating_point(sp, t, resistance(u), u)
+    mass = p.rho * p.displacement_volume
+    return p, d, op, setting, mass, soding_surge_added_mass(p.displacement_volume, p.length, p.rho)
+
+
+def _mean(columns, key):
+    return float(columns[key].mean()) if columns is not None and key in columns and len(columns[key]) else None
+
+
+def _with_twin(out, key, unit, columns, bare, variable, scale):
+    """out[key_unit] from the run, out[key_without_foil_unit] from the bare run (the unit last)."""
+    value = _mean(columns, variable)
+    if value is not None:
+        out[f"{key}_{unit}"] = value * scale
+    twin = _mean(bare, variable)
+    if twin is not None:
+        out[f"{key}_without_foil_{unit}"] = twin * scale
+
+
+def added_resistance_coefficients(sim, system):
+    """(R_aw(w_i)/zeta_a^2 [N/m^2] of each of the sea's components, whose RAOs they came from): the section's
+    added-resistance method (models/added_resistance_methods.added_resistance_curves_by_method) on the
+    frequency-domain RAOs of this system, with its foils under the paper law when it has them
+    (models/coupled_frequency_domain.py), else the bare hull's; (None, why not) where that reference does not
+    model the system."""
+    from flapfoil.models.added_resistance import load_sections, sections_path_for
+    from flapfoil.models.added_resistance_methods import added_resistance_curves_by_method
+    from flapfoil.models.coupled_frequency_domain import coupled_raos
+    from flapfoil.models.hull_geometry import load_hull
+    from flapfoil.models.hydrodynamic_database import database_source
+    from flapfoil.models.seakeeping import response_amplitude_operators
+
+    from ..sea import sea_components
+    from . import role_of
+
+    scenario = sim.scenario
+    method = scenario.propulsion.added_resistance_method
+    if scenario.sea.kind == "calm":
+        return None, "calm water"
+    if scenario.sea.heading_deg != 180.0 or (scenario.sea.spreading_s or 0.0) > 0:
+        return None, "the frequency-domain RAOs are of long-crested head seas only"
+    components = sea_components(scenario, sim.length)
+    sections = load_sections(sections_path_for(*database_source(scenario.ship.hull)))
+    bare = response_amplitude_operators(sim.db, sim.speed, components.omega)
+    foils = [(n, u) for n, u in system.units.items() if role_of(u).foil]
+    raos, whose = bare, "the bare hull"
+    if foils:
+        c = scenario.controller
+        models = []
+        for name, unit in foils:
+            kind = role_of(unit)
+            w, why = kind.reference_foil(name, unit, scenario)
+            if w is None or c.law != "paper" or c.fmu is not None:
+                return None, "; ".join(why) or "the foils' controller is not the paper law"
+            models.append(kind.frequency_domain(w, sim))
+        raos = coupled_raos(sim.db, models, [c.feathering] * len(models), components.omega,
+                            angle_reference=c.angle_reference, measures=c.measures)
+        whose = f"the hull with {len(models)} foil{'s' if len(models) > 1 else ''} under the paper law"
+    curves = added_resistance_curves_by_method(load_hull(scenario.ship.hull), sections, bare, raos, sim.speed,
+                                               sim.x_r, components)
+    if method not in curves:
+        return None, f"added_resistance_method {method!r} does not cover the sea's heading"
+    return curves[method][1], f"{method} on the frequency-domain RAOs of {whose}"
+
+
+class _Propulsion(UnitKind):
+    section_key, section = "propulsion", PropulsionSection
+
+    def reference_foil(self, name, unit, scenario):
+        return None, []  # it acts in surge only: the linear reference's heave and pitch are the same
+
+    def check_unit(self, unit_section):
+        section = getattr(unit_section, self.section_key, None)
+        if section is not None and section.mode is None:
+            raise ValueError("a propulsion unit's section needs a mode: constant_power, constant_speed or "
+                             "constant_shaft_speed")
+
+    def describe(self, name, unit, scenario):
+        s = self.section_of(unit, scenario)
+        return f"{name} ({self.name.replace('_', ' ')}, {s.mode or 'no mode'})"
+
+
+class SurgeKind(_Propulsion):
+    name = "surge"
+    fmu_spec = UNITS["surge"]
+    inputs = ("propeller_thrust", "foil_thrust")
+    outputs = recorded = ("ship_speed", "calm_water_resistance", "wave_resistance")
+    direct_feedthrough = False
+    description = "the ship's speed as a state: surge under propeller, foils, calm-water and wave resistance"
+    osp_groups = (("Force", "propeller_thrust_in", ["propeller_thrust"]),
+                  ("Force", "foil_thrust_in", ["foil_thrust"]),
+                  ("LinearVelocity", "ship_speed_out", ["ship_speed"]))
+
+    def parameters(self, unit, sim, system, interface, connections):
+        p, d, op, _, mass, added = propulsion_design(sim)
+        coefficients, _ = added_resistance_coefficients(sim, system)
+        return {"mass": mass, "added_mass": added, "thrust_deduction": d["factors"].thrust_deduction,
+                "initial_speed": op.ship_speed, "resistance_particulars": json.dumps(asdict(p)),
+                "resistance_version": int(d["version"]),
+                "added_resistance_coefficients": ",".join(repr(float(v)) for v in coefficients)
+                if coefficients is not None else "",
+                **sea_parameters(sim.scenario, sim.length)}
+
+    def run_statistics(self, name, unit, sim, columns, bare):
+        _, _, op, _, _, _ = propulsion_design(sim)
+        out = {}
+        _with_twin(out, "mean_ship_speed", "kn", columns, bare, "ship_speed", 1 / KNOT)
+        _with_twin(out, "mean_wave_resistance", "N", columns, bare, "wave_resistance", 1.0)
+        # against calm water at the same setting: the operating point the run starts from
+        if "mean_ship_speed_kn" in out:
+            out["speed_loss_kn"] = op.ship_speed / KNOT - out["mean_ship_speed_kn"]
+        if "mean_ship_speed_without_foil_kn" in out:
+            out["speed_loss_without_foil_kn"] = op.ship_speed / KNOT - out["mean_ship_speed_without_foil_kn"]
+        out["calm_water_ship_speed_kn"] = op.ship_speed / KNOT
+        return out
+
+
+class PropellerKind(_Propulsion):
+    name = "propeller"
+    fmu_spec = UNITS["propeller"]
+    inputs = ("shaft_speed", "ship_speed", "heave", "pitch")
+    outputs = recorded = ("propeller_thrust", "propeller_torque", "advance_ratio", "propeller_immersion",
+                          "disc_fraction", "delivered_power", "axial_wave_velocity")
+    description = "a Wageningen B-series propeller behind the hull: thrust, torque, ventilation near the surface"
+    osp_groups = (("AngularVelocity", "shaft_speed_in", ["shaft_speed"]),
+                  ("LinearVelocity", "ship_speed_in", ["ship_speed"]),
+                  ("Force", "propeller_thrust_out", ["propeller_thrust"]),
+                  ("Torque", "propeller_torque_out", ["propeller_torque"]))
+
+    def parameters(self, unit, sim, system, interface, connections):
+        p, d, _, _, _, _ = propulsion_design(sim)
+        sp = d["ship_propeller"]
+        pr = sp.propeller
+        return {"blades": pr.blades, "area_ratio": pr.area_ratio, "pitch_ratio": pr.pitch_ratio,
+                "diameter": pr.diameter, "wake_fraction": sp.wake_fraction,
+                "relative_rotative_efficiency": sp.relative_rotative_efficiency, "x_position": sp.x,
+                "z_position": sp.z, "rotation_centre_x": sim.x_r, "water_density": sp.rho,
+                "kinematic_viscosity": sp.kinematic_viscosity, "speed": sim.speed,
+                "wave_inflow": int(sim.scenario.propulsion.wave_inflow), **sea_parameters(sim.scenario, sim.length)}
+
+    def run_statistics(self, name, unit, sim, columns, bare):
+        out = {}
+        _with_twin(out, "mean_delivered_power", "kW", columns, bare, "delivered_power", 1e-3)
+        _with_twin(out, "mean_propeller_thrust", "N", columns, bare, "propeller_thrust", 1.0)
+        for key, cols in (("propeller_emergence_fraction", columns), ("propeller_emergence_without_foil_fraction", bare)):
+            if cols is not None and "disc_fraction" in cols and len(cols["disc_fraction"]):
+                out[key] = float((cols["disc_fraction"] < 1.0).mean())
+        return out
+
+
+class MachineryKind(_Propulsion):
+    name = "machinery"
+    fmu_spec = UNITS["machinery"]
+    inputs = ("propeller_torque", "shaft_speed_setpoint")
+    outputs = recorded = ("shaft_speed", "engine_speed", "fuel_index", "brake_power")
+    direct_feedthrough = False
+    description = "the engine (load diagram), gearbox and shaft with the shaft-speed governor"
+    osp_groups = (("Torque", "propeller_torque_in", ["propeller_torque"]),
+                  ("AngularVelocity", "shaft_speed_setpoint_in", ["shaft_speed_setpoint"]),
+                  ("AngularVelocity", "shaft_speed_out", ["shaft_speed"]))
+
+    def parameters(self, unit, sim, system, interface, connections):
+        from flapfoil.models.machinery import Engine, Transmission, speed_governor_gains
+
+        _, d, op, _, _, _ = propulsion_design(sim)
+        engine = Engine(d["mcr_power_W"], d["mcr_engine_speed_rad_s"])
+        trans = Transmission(d["gear_ratio"], d["gearbox_efficiency"], d["shaft_efficiency"])
+        kp, ki = speed_governor_gains(d["shaft_inertia_kg_m2"], trans, engine, op.shaft_speed, op.torque,
+                                      sim.scenario.propulsion.governor_bandwidth)
+        return {"mcr_power": d["mcr_power_W"], "mcr_engine_speed": d["mcr_engine_speed_rad_s"],
+                "gear_ratio": d["gear_ratio"], "gearbox_efficiency": d["gearbox_efficiency"],
+                "shaft_efficiency": d["shaft_efficiency"], "shaft_inertia": d["shaft_inertia_kg_m2"],
+                "governor_kp": kp, "governor_ki": ki, "initial_shaft_speed": op.shaft_speed,
+                "initial_propeller_torque": op.torque}
+
+    def run_statistics(self, name, unit, sim, columns, bare):
+        out = {}
+        _with_twin(out, "mean_brake_power", "kW", columns, bare, "brake_power", 1e-3)
+        _with_twin(out, "mean_fuel_index", "fraction", columns, bare, "fuel_index", 1.0)
+        return out
+
+
+class PropulsionControllerKind(_Propulsion):
+    name = "propulsion_controller"
+    fmu_spec = UNITS["propulsion_controller"]
+    inputs = ("brake_power", "ship_speed")
+    outputs = recorded = ("shaft_speed_setpoint",)
+    description = "the operating mode: constant shaft speed, constant power or constant ship speed"
+    osp_groups = (("AngularVelocity", "shaft_speed_setpoint_out", ["shaft_speed_setpoint"]),)
+
+    def parameters(self, unit, sim, system, interface, connections):
+        from flapfoil.models.machinery import outer_loop_gains
+
+        p, d, op, setting, mass, added = propulsion_design(sim)
+        s = sim.scenario.propulsion
+        eta = d["gearbox_efficiency"] * d["shaft_efficiency"]
+        brake = op.delivered_power / eta
+        slope = 2.0 * op.resistance / op.ship_speed  # R ~ u^2 about the point: the surge's time constant
+        kind = {"constant_power": "power", "constant_speed": "ship_speed"}.get(s.mode)
+        kp, ki = (outer_loop_gains(kind, op.shaft_speed, brake, op.ship_speed, (mass + added) / slope,
+                                   s.governor_bandwidth) if kind else (0.0, 0.0))
+        return {"mode": MODE_CODES[s.mode], "setting": setting, "feedforward_shaft_speed": op.shaft_speed,
+                "kp": kp, "ki": ki, "max_shaft_speed": 1.05 * d["mcr_engine_speed_rad_s"] / d["gear_ratio"]}
+
+    def run_statistics(self, name, unit, sim, columns, bare):
+        """The foils' saving: in power at the same speed (constant speed), in speed at the same power (constant
+        power), each against the run without the foils on the same waves."""
+        mode = self.section_of(unit, sim.scenario).mode
+        if bare is None:
+            return {"propulsion_note": "no run without the foils (the system has none): no saving"}
+        out = {}
+        p, p0 = _mean(columns, "brake_power"), _mean(bare, "brake_power")
+        u, u0 = _mean(columns, "ship_speed"), _mean(bare, "ship_speed")
+        held = self.section_of(unit, sim.scenario).ship_speed_kn
+        if mode == "constant_speed" and p is not None and p0:
+            setting = (held if held is not None else self.section_of(unit, sim.scenario).design_speed_kn) * KNOT
+            off = [who for who, v in (("with", u), ("without", u0)) if v is None or abs(v / setting - 1) > 0.01]
+            if off:
+                out["propulsion_saving_note"] = (f"the run {' and '.join(off)} the foils did not hold the speed "
+                                                 "within 1 % (the engine at its limit, or the record too short "
+                                                 "for the speed loop): no saving at the same speed")
+            else:
+                out["brake_power_saving_at_same_speed_fraction"] = 1.0 - p / p0
+        astern = [who for who, cols in (("with", columns), ("without", bare))
+                  if "ship_speed" in cols and len(cols["ship_speed"]) and cols["ship_speed"].min() < 0]
+        if mode == "constant_power" and astern:
+            out["propulsion_saving_note"] = (f"the run {' and '.join(astern)} the foils was pushed astern: the "
+                                             "added resistance of the nominal speed, which the surge keeps, does "
+                                             "not hold there; no saving at the same power")
+        elif mode == "constant_power" and u is not None and u0:
+            out["speed_gain_at_same_power_kn"] = (u - u0) / KNOT
+            out["speed_gain_at_same_power_fraction"] = u / u0 - 1.0
+        out["propulsion_note"] = (f"{mode}: the ship's speed a state (surge), the foils and their controllers, and the "
+                                  "hull's linear seakeeping, at the nominal speed ship.speed_kn; R_waves: the mean "
+                                  "added resistance and Newman's slow variation by "
+                                  f"{self.section_of(unit, sim.scenario).added_resistance_method} on the "
+                                  "frequency-domain RAOs of the system (its foils under the paper law)")
+        return out

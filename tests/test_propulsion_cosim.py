@@ -1,0 +1,192 @@
+"""The ship's own propulsion as co-simulation units (issue 35): surge, propeller, machinery and the operating
+mode, each its own FMU, wired into the ship template when the scenario has ``propulsion.mode``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fmu_helpers import session_fmu_cache
+from flapfoil.models.constants import KNOT
+from flapfoil.orchestrator.run import run_scenario
+from flapfoil.orchestrator.scenario import ScenarioError, load_scenario, scenario_from_dict
+from flapfoil.orchestrator.system import ship_system
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+POWER = ROOT / "scenarios" / "paper_ss5_constant_power.yaml"
+CALM = ["sea.kind=calm", "wing.enabled=false", "output.plots=false", "simulation.compare_without_wing=false"]
+
+
+@pytest.fixture(autouse=True)
+def fmu_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("FLAPFOIL_CACHE", str(session_fmu_cache(tmp_path_factory)))
+
+
+def _started_off(scenario, speed=None, shaft_speed=None, torque=None):
+    """The scenario with its template's system written out, the surge and the shaft started elsewhere."""
+    data = scenario.model_dump(mode="json")
+    system = ship_system(scenario).as_data()
+    if speed is not None:
+        system["units"]["surge"]["parameters"]["initial_speed"] = speed
+    if shaft_speed is not None:
+        system["units"]["machinery"]["parameters"].update(initial_shaft_speed=shaft_speed,
+                                                          initial_propeller_torque=torque)
+    data["system"] = system
+    return scenario_from_dict(data, scenario.name)
+
+
+def _design():
+    from flapfoil.models.operating_point import paper_ship_propulsion
+
+    return paper_ship_propulsion(10.6)
+
+
+def test_without_a_mode_the_template_is_unchanged():
+    scenario = load_scenario(ROOT / "scenarios" / "paper_ss5_10p6kn.yaml")
+    assert scenario.propulsion.mode is None
+    assert list(ship_system(scenario).units) == ["hull", "controller", "wing"]
+    system = ship_system(load_scenario(POWER))
+    assert list(system.units)[3:] == ["surge", "machinery", "propeller", "propulsion_controller"]
+    assert "wing.thrust -> surge.foil_thrust" in [str(c) for c in system.connections]
+    assert "surge" in system.without_wings().units and "wing" not in system.without_wings().units
+
+
+@pytest.mark.parametrize("mode", ["constant_shaft_speed", "constant_speed", "constant_power"])
+def test_in_calm_water_the_steady_state_is_the_operating_point(mode):
+    """From 95 % of the design speed the co-simulation settles on the calm-water operating point solved from
+    Holtrop-Mennen and the B-series (K_T/J^2 = T / (rho D^2 u^2 (1 - w)^2)) within 0.1 %."""
+    _, d = _design()
+    op = d["operating_point"]
+    scenario = load_scenario(POWER, CALM + [f"propulsion.mode={mode}", "simulation.duration=700"])
+    summary, ds = run_scenario(_started_off(scenario, 0.95 * op.ship_speed), write=False)[:2]
+    tail = ds.time.values > 600
+    u = float(ds["ship_speed"].values[tail].mean())
+    omega = float(ds["shaft_speed"].values[tail].mean())
+    p_d = float(ds["delivered_power"].values[tail].mean())
+    thrust = float(ds["propeller_thrust"].values[tail].mean())
+    brake = float(ds["brake_power"].values[tail].mean())
+    for got, want in ((u, op.ship_speed), (omega, op.shaft_speed), (p_d, op.delivered_power), (thrust, op.thrust),
+                      (brake, op.delivered_power / (d["gearbox_efficiency"] * d["shaft_efficiency"]))):
+        assert got == pytest.approx(want, rel=1e-3)
+    assert summary["calm_water_ship_speed_kn"] == pytest.approx(op.ship_speed / KNOT, rel=1e-6)
+
+
+def test_the_co_simulation_is_the_reference_coupling():
+    """The four FMUs under the master step for step as models/propulsion_reference.py couples the models:
+    the shaft and the ship started off their balance, at the design shaft speed in calm water."""
+    from flapfoil.models.propulsion_reference import PropulsionSystem
+
+    particulars, d = _design()
+    op = d["operating_point"]
+    w0, u0 = 0.9 * op.shaft_speed, 0.9 * op.ship_speed
+    reference = PropulsionSystem.from_design(particulars, d, w0, u0, trim=False)
+    rec = reference.run(60.0, 0.05, op.shaft_speed)
+    scenario = load_scenario(POWER, CALM + ["propulsion.mode=constant_shaft_speed", "simulation.duration=60",
+                                            "simulation.output_interval=0.05"])
+    ds = run_scenario(_started_off(scenario, u0, w0, 0.0), write=False)[1]
+    n = min(ds.time.size - 1, rec.shape[0])
+    for column, name in ((1, "shaft_speed"), (2, "ship_speed"), (3, "brake_power")):
+        ours, theirs = ds[name].values[1:n + 1], rec[:n, column]
+        # the governor's gains are the speed governor's at the operating point of the setting, solved by the
+        # kind (bisections to ~1e-10) and by the sizing: they differ in the tenth digit, the runs by ~1e-8
+        assert np.max(np.abs(ours - theirs)) <= 1e-6 * np.max(np.abs(theirs)), name
+    assert ds["shaft_speed"].values[-1] == pytest.approx(op.shaft_speed, rel=1e-3)
+
+
+def test_the_summary_has_the_propulsion_keys_with_and_without_the_foil():
+    scenario = load_scenario(POWER, ["simulation.duration=120", "sea.hs=3.0", "output.plots=false"])
+    summary = run_scenario(scenario, write=False)[0]
+    for key in ("mean_ship_speed_kn", "speed_loss_kn", "mean_delivered_power_kW", "mean_brake_power_kW",
+                "propeller_emergence_fraction", "mean_ship_speed_without_foil_kn",
+                "mean_delivered_power_without_foil_kW", "mean_brake_power_without_foil_kW",
+                "propeller_emergence_without_foil_fraction", "speed_gain_at_same_power_kn", "propulsion_note"):
+        assert key in summary, key
+    assert 0 <= summary["propeller_emergence_fraction"] <= 1
+    # at constant power the engine gives its setting with and without the foil
+    _, d = _design()
+    assert summary["mean_brake_power_kW"] == pytest.approx(d["brake_power_W"] / 1e3, rel=0.05)
+    assert summary["mean_brake_power_without_foil_kW"] == pytest.approx(d["brake_power_W"] / 1e3, rel=0.05)
+    assert summary["mean_wave_resistance_N"] > 0
+
+
+@pytest.mark.parametrize("setting, words", [
+    ("propulsion.ship_speed_kn=30", ("propulsion.ship_speed_kn", "30", "kn")),
+    ("propulsion.brake_power_kW=5000", ("propulsion.brake_power_kW", "5000", "kW")),
+    ("propulsion.shaft_speed_rpm=900", ("propulsion.shaft_speed_rpm", "900", "rpm")),
+])
+def test_a_setting_beyond_the_engine_is_refused_naming_field_value_and_range(setting, words):
+    mode = {"ship": "constant_speed", "brak": "constant_power", "shaf": "constant_shaft_speed"}[setting[11:15]]
+    scenario = load_scenario(POWER, CALM + [f"propulsion.mode={mode}", setting, "simulation.duration=30"])
+    with pytest.raises(ScenarioError) as err:
+        run_scenario(scenario, write=False)
+    text = str(err.value)
+    assert all(w in text for w in words) and "expected 0 to" in text and "\n" not in text
+
+
+def test_a_bad_mode_is_refused_in_one_line():
+    with pytest.raises(ScenarioError, match="propulsion.mode"):
+        load_scenario(POWER, ["propulsion.mode=constant_thrust"])
+
+
+@pytest.mark.parametrize("unit", ["surge", "propeller", "machinery", "propulsion_controller"])
+def test_each_fmu_alone_in_fmpy_with_its_defaults_is_valid_and_steady(unit, tmp_path):
+    """Each FMU runs alone with its defaults (the paper ship's design point): the state stays at its start
+    (the defaults are the calm-water balance, the inputs held at theirs), and fmpy validates it."""
+    from fmpy import simulate_fmu
+    from fmpy.validation import validate_fmu
+
+    from flapfoil.orchestrator.fmu_cache import ensure_fmu
+    import os
+
+    fmu, _ = ensure_fmu(unit, ("paper_ship",), Path(os.environ["FLAPFOIL_CACHE"]))
+    assert validate_fmu(str(fmu)) == []
+    result = simulate_fmu(str(fmu), stop_time=5.0, step_size=0.05)
+    assert np.all(np.isfinite(result[result.dtype.names[1]]))
+
+
+@pytest.mark.parametrize("name, value, words", [("pitch_ratio", 1.6, ("pitch_ratio", "1.6", "1.4")),
+                                                ("area_ratio", 0.2, ("area_ratio", "0.2", "0.3")),
+                                                ("blades", 8, ("blades", "8", "7")),
+                                                ("diameter", -1.0, ("diameter", "-1", "0"))])
+def test_the_propeller_unit_refuses_a_propeller_outside_the_b_series(name, value, words):
+    """A unit's parameter beyond the B-series' range fails the run in one line naming it, its value and the range."""
+    scenario = load_scenario(POWER, CALM + ["simulation.duration=30"])
+    data = scenario.model_dump(mode="json")
+    data["system"] = ship_system(scenario).as_data()
+    data["system"]["units"]["propeller"]["parameters"][name] = value
+    summary = run_scenario(scenario_from_dict(data, "bad"), write=False)[0]
+    assert summary["status"] == "failed"
+    text = summary["reason"]
+    assert "unit 'propeller'" in text and all(w in text for w in words), text
+
+
+def test_the_osp_export_of_the_propulsion_system_runs_in_libcosim_like_the_jacobi_master(tmp_path):
+    """The hull, the wing, its controller and the four propulsion FMUs from `flapfoil export osp` in libcosim:
+    the ship speed, the shaft speed, the thrust and the brake power as the Jacobi master gives them.  libcosim
+    passes on the outputs' start values at the first step, the master the outputs after initialisation: the
+    FMUs' start values are the paper ship's design point, the run's start, so the two agree."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    from flapfoil.orchestrator.export import export_osp
+    from test_interop import jacobi_reference, run_in_libcosim
+
+    log_output_level(CosimLogLevel.ERROR)
+    scenario = load_scenario(POWER, ["simulation.duration=60", "sea.hs=3.0", "sea.seed=7",
+                                     "simulation.compare_without_wing=false", "output.plots=false"])
+    folder = export_osp(scenario, tmp_path / "osp")
+    models = ("Hull", "Wing", "PitchController", "Surge", "Propeller", "Machinery", "PropulsionController")
+    assert {p.stem for p in folder.glob("*.fmu")} == set(models)
+    execution = CosimExecution.from_osp_config_file(str(folder))
+    signals = [("surge", "Surge", "ship_speed"), ("machinery", "Machinery", "shaft_speed"),
+               ("propeller", "Propeller", "propeller_thrust"), ("machinery", "Machinery", "brake_power")]
+    lib = run_in_libcosim(execution, {m: folder / f"{m}.fmu" for m in models}, signals, 60.0)
+    reference = jacobi_reference(scenario)
+    for name, (t, values) in lib.items():
+        ours = np.interp(t, reference.time.values, reference[name].values)
+        assert t[-1] >= 59.9
+        assert np.max(np.abs(values - ours)) <= 1e-6 * np.abs(reference[name].values).max(), name
