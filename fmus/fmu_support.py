@@ -53,6 +53,7 @@ UNITS = {
     "rad/m": {"rad": 1, "m": -1}, "rad.s/m": {"rad": 1, "s": 1, "m": -1},
     "deg": {"rad": 1, "factor": math.pi / 180.0},  # value in deg x factor = value in rad
     "kg": {"kg": 1}, "kg.m2": {"kg": 1, "m": 2}, "s/rad": {"s": 1, "rad": -1}, "1/rad": {"rad": -1},
+    "N.m.s2/rad2": {"kg": 1, "m": 2, "rad": -2},
 }
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,

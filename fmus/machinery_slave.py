@@ -31,11 +31,16 @@ class Machinery(fmu_support.SlaveSupport, Fmi2Slave):
         d("governor_kp", "parameter", "governor proportional gain (fuel index per rad/s)", "s/rad", 0.03208,
           minimum=0.0)
         d("governor_ki", "parameter", "governor integral gain (fuel index per rad)", "1/rad", 0.2882, minimum=0.0)
-        d("governor_period", "parameter", "the governor's sample period", "s", 0.02, above=0.0)
+        d("governor_period", "parameter", "the governor's sample period (a diesel governor samples every few "
+          "tens of ms; 0.05 s: a 6 degree lag of the zero-order hold at its 4 rad/s bandwidth)", "s", 0.05,
+          above=0.0)
         d("initial_shaft_speed", "parameter", "shaft speed at the start", "rad/s", 16.331636567850072, minimum=0.0)
         d("initial_propeller_torque", "parameter", "the propeller's torque the start is trimmed against (the "
           "governor's integrator and fuel index in balance)", "N.m", 10918.274207858785, minimum=0.0)
         d("propeller_torque", "input", "the propeller's torque behind the hull", "N.m", 10918.274207858785)
+        d("propeller_torque_coefficient", "input", "the propeller's Q / Omega^2 at the shaft speed it was given: "
+          "the load law held over the step (0, unconnected: propeller_torque over this shaft's speed squared)",
+          "N.m.s2/rad2", 10918.274207858785 / 16.331636567850072**2)
         d("shaft_speed_setpoint", "input", "shaft speed the governor holds", "rad/s", 16.331636567850072)
         d("shaft_speed", "output", "propeller shaft speed Omega", "rad/s", 16.331636567850072)
         d("engine_speed", "output", "engine speed i Omega", "rad/s", 0.0)
@@ -59,7 +64,9 @@ class Machinery(fmu_support.SlaveSupport, Fmi2Slave):
         self.brake_power = m.brake_power
 
     def _step(self, current_time, step_size):
-        w = self._machinery.step(step_size, float(self.shaft_speed_setpoint), float(self.propeller_torque))
+        coefficient = float(self.propeller_torque_coefficient)
+        w = self._machinery.step(step_size, float(self.shaft_speed_setpoint), float(self.propeller_torque),
+                                 coefficient if coefficient > 0 else None)
         if not isfinite(w):
             self.not_finite(("shaft_speed",), (w,))
         self._outputs()

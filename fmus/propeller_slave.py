@@ -16,7 +16,7 @@ from _flapfoil_embedded import fmu_support, propeller, waves
 #: what an importer that reads the outputs before the end of initialisation passes on at the first step
 START = {"propeller_thrust": 26217.19027506933, "propeller_torque": 10918.274207858785,
          "advance_ratio": 0.9378055347204837, "propeller_immersion": 1.722, "disc_fraction": 1.0,
-         "delivered_power": 178313.28631088082}
+         "delivered_power": 178313.28631088082, "propeller_torque_coefficient": 10918.274207858785 / 16.331636567850072**2}
 
 
 class Propeller(fmu_support.SlaveSupport, Fmi2Slave):
@@ -57,7 +57,9 @@ class Propeller(fmu_support.SlaveSupport, Fmi2Slave):
                                  ("disc_fraction", "submerged fraction of the disc (1: fully immersed)", "1"),
                                  ("delivered_power", "P_D = Q Omega", "W"),
                                  ("axial_wave_velocity", "the incident wave's forward orbital velocity at the "
-                                                         "propeller", "m/s")):
+                                                         "propeller", "m/s"),
+                                 ("propeller_torque_coefficient", "Q / Omega^2 at the shaft speed given: the "
+                                  "load law the engine's shaft holds until the next exchange", "N.m.s2/rad2")):
             d(name, "output", text, unit, START.get(name, 0.0))
         self._propeller = self._inflow = None
 
@@ -85,6 +87,8 @@ class Propeller(fmu_support.SlaveSupport, Fmi2Slave):
         self.propeller_thrust, self.propeller_torque, self.advance_ratio = load.thrust, load.torque, load.advance_ratio
         self.propeller_immersion, self.disc_fraction = load.immersion, load.disc_fraction
         self.delivered_power, self.axial_wave_velocity = power, u_wave
+        w = float(self.shaft_speed)
+        self.propeller_torque_coefficient = load.torque / (w * w) if w > 0 else 0.0
 
     def _step(self, current_time, step_size):
         self._evaluate(current_time + step_size, step_size)

@@ -34,7 +34,11 @@ class Surge(fmu_support.SlaveSupport, Fmi2Slave):
           "(calm_water_resistance.ResistanceParticulars; by default the paper ship's)", start=PAPER_SHIP, kind="string")
         d("resistance_version", "parameter", "Holtrop-Mennen version, 1982 or 1984", start=1984, kind="integer")
         d("added_resistance_coefficients", "parameter", "R_aw(w_i)/zeta_a^2 of each wave component [N/m^2], "
-          "comma-separated at the nominal speed (empty: no added resistance)", start="", kind="string")
+          "comma-separated, one row per speed of added_resistance_speeds, rows separated by ';' (empty: no "
+          "added resistance)", start="", kind="string")
+        d("added_resistance_speeds", "parameter", "the ship speeds [m/s] of the rows of "
+          "added_resistance_coefficients, comma-separated, increasing (empty: one row, at every speed)",
+          start="", kind="string")
         self.declare_sea()
         d("propeller_thrust", "input", "propeller thrust T_prop", "N", 26217.19027506933)
         d("foil_thrust", "input", "the foils' thrust along +x (several summed)", "N", 0.0)
@@ -56,15 +60,25 @@ class Surge(fmu_support.SlaveSupport, Fmi2Slave):
         self._surge = surge.Surge(float(self.mass), float(self.added_mass),
                                   surge.holtrop_mennen_resistance(particulars, version),
                                   float(self.thrust_deduction), float(self.initial_speed))
-        coefficients = [float(v) for v in str(self.added_resistance_coefficients).split(",") if v.strip()]
-        self._waves = (surge.SlowlyVaryingAddedResistance(self.sea_components(waves), coefficients,
-                                                          float(self.initial_speed)) if coefficients else None)
+        rows = [[self._number("added_resistance_coefficients", v) for v in row.split(",") if v.strip()]
+                for row in str(self.added_resistance_coefficients).split(";") if row.strip()]
+        speeds = [self._number("added_resistance_speeds", v)
+                  for v in str(self.added_resistance_speeds).split(",") if v.strip()]
+        self._waves = (surge.SlowlyVaryingAddedResistance(self.sea_components(waves), rows, float(self.initial_speed),
+                                                          speeds or None) if rows else None)
         self._outputs(0.0, 0.0)
 
     def _outputs(self, t, dt):
         self.ship_speed = self._surge.speed
         self.calm_water_resistance = self._surge.resistance(self._surge.speed)
-        self.wave_resistance = self._waves.at(t, dt) if self._waves is not None else 0.0
+        self.wave_resistance = self._waves.at(t, dt, self._surge.speed) if self._waves is not None else 0.0
+
+    @staticmethod
+    def _number(name, text):
+        try:
+            return float(text)
+        except ValueError:
+            raise ValueError(f"{name}: {text.strip()!r} is not a number; expected comma-separated numbers") from None
 
     def _step(self, current_time, step_size):
         u = self._surge.step(step_size, float(self.propeller_thrust), float(self.foil_thrust),

@@ -154,7 +154,7 @@ class Machinery:
     ``governor_period`` [s]), the shaft equation is integrated with RK4 between samples."""
 
     def __init__(self, engine: Engine, transmission: Transmission, inertia, governor: PIController,
-                 shaft_speed=0.0, governor_period=0.02):
+                 shaft_speed=0.0, governor_period=0.05):
         _positive("inertia", inertia, "the inertia of the rotating parts at the propeller shaft [kg m^2]")
         _positive("governor_period", governor_period, "the governor's sample period [s]")
         if shaft_speed < 0:
@@ -196,9 +196,12 @@ class Machinery:
         q = self.transmission.shaft_torque(self.engine_torque(shaft_speed, fuel_index))
         return (q - propeller_torque) / self.inertia
 
-    def step(self, dt, shaft_speed_setpoint, propeller_torque):
+    def step(self, dt, shaft_speed_setpoint, propeller_torque, torque_coefficient=None):
         """Advance ``dt`` [s] from the propeller's torque [N m] at the current shaft speed; returns the new
-        shaft speed [rad/s]."""
+        shaft speed [rad/s].  ``torque_coefficient``: the propeller's Q / Omega^2 [N m s^2] at the shaft speed
+        it was computed at, when that is not this shaft's current one (a co-simulation whose propeller
+        saw the shaft one exchange earlier: libcosim's fixed-step scheme); the load law is then held
+        consistent, Q_P(w) = coefficient w^2, instead of rescaling an older torque to a newer speed."""
         if not 0.0 <= shaft_speed_setpoint <= self.max_shaft_speed():
             raise ValueError(f"shaft_speed_setpoint = {shaft_speed_setpoint!r} rad/s: expected 0 to "
                              f"{self.max_shaft_speed():.4g} rad/s (the engine's overspeed limit through the gearbox)")
@@ -209,13 +212,16 @@ class Machinery:
         e, tr = self.engine, self.transmission
         ratio, gain = tr.gear_ratio, tr.efficiency * tr.gear_ratio / self.inertia
         q_mcr, n_mcr, n_max, air = e.mcr_torque, e.mcr_speed, e.overspeed_fraction * e.mcr_speed, e.air_limit
-        k = propeller_torque / (w0 * w0 * self.inertia) if w0 > 0 else 0.0
+        if torque_coefficient is not None:
+            k = torque_coefficient / self.inertia
+        else:
+            k = propeller_torque / (w0 * w0 * self.inertia) if w0 > 0 else 0.0
         q_held = propeller_torque / self.inertia
 
         def f(w, u):
             ne = ratio * w
             q = 0.0 if ne <= 0.0 or ne > n_max else q_mcr * (min(ne / n_mcr, 1.0) if air else 1.0)
-            return gain * u * q - (k * w * w if w0 > 0 else q_held)
+            return gain * u * q - (k * w * w if w0 > 0 or torque_coefficient is not None else q_held)
 
         w = w0
         for _ in range(n):

@@ -37,7 +37,7 @@ class PropulsionSystem:
 
     @classmethod
     def from_design(cls, particulars, design, shaft_speed=None, speed=None, governor_bandwidth=4.0, trim=True,
-                    governor_period=0.02):
+                    governor_period=0.05):
         op = design["operating_point"]
         engine = Engine(design["mcr_power_W"], design["mcr_engine_speed_rad_s"])
         trans = Transmission(design["gear_ratio"], design["gearbox_efficiency"], design["shaft_efficiency"])
@@ -55,18 +55,19 @@ class PropulsionSystem:
         return system
 
     def run(self, duration, dt, shaft_speed_setting, components=None, r_aw_per_a2=None, foil_thrust=0.0,
-            added_resistance=None, wave_inflow=True, immersion=True):
+            added_resistance=None, wave_inflow=True, immersion=True, added_resistance_speeds=None):
         """Advance ``duration`` [s] by steps ``dt``; ``shaft_speed_setting``: a shaft speed [rad/s] or a
         SetpointController (power or ship speed).  A sea (``components``) brings the axial wave velocity and
-        the elevation at the propeller, and with ``r_aw_per_a2`` (one value per component, at the nominal
-        speed) Newman's slowly varying added resistance; ``added_resistance``: a function of time [N] in its
+        the elevation at the propeller, and with ``r_aw_per_a2`` (one value per component, or one row per
+        speed of ``added_resistance_speeds``: surge.SlowlyVaryingAddedResistance) Newman's slowly varying
+        added resistance at the running speed; ``added_resistance``: a function of time [N] in its
         place.  ``wave_inflow``, ``immersion``: False leaves out the sea's axial velocity at the propeller, or
         its elevation over it (the propeller then stays at its depth at rest).  Returns the record, an array
         with the columns of RECORD."""
         sp, mach, surge = self.ship_propeller, self.machinery, self.surge
         u0 = surge.speed
         inflow = AxialWaveVelocity(components, sp.x, sp.z, u0) if components is not None else None
-        waves = (SlowlyVaryingAddedResistance(components, r_aw_per_a2, u0)
+        waves = (SlowlyVaryingAddedResistance(components, r_aw_per_a2, u0, added_resistance_speeds)
                  if components is not None and r_aw_per_a2 is not None else None)
         rows = []
         t = 0.0
@@ -74,7 +75,7 @@ class PropulsionSystem:
             u_wave, eta = inflow.at(t, dt) if inflow is not None else (0.0, 0.0)
             load = sp.load(mach.shaft_speed, surge.speed, u_wave if wave_inflow else 0.0,
                            sp.immersion(wave_elevation=eta) if immersion else None)
-            r_w = waves.at(t, dt) if waves is not None else (added_resistance(t) if added_resistance else 0.0)
+            r_w = waves.at(t, dt, surge.speed) if waves is not None else (added_resistance(t) if added_resistance else 0.0)
             if isinstance(shaft_speed_setting, SetpointController):
                 measured = mach.brake_power if shaft_speed_setting.kind == "power" else surge.speed
                 setting = shaft_speed_setting.step(measured, dt)

@@ -137,29 +137,74 @@ class Surge:
         self.speed = float(snap["speed"])
 
 
+def interpolation_weights(speeds, u):
+    """(k, theta): a value at speed u is (1 - theta) row k + theta row k+1 of a table at increasing
+    ``speeds`` (a list), held at its ends."""
+    g = speeds
+    if len(g) == 1 or u <= g[0]:
+        return 0, 0.0
+    if u >= g[-1]:
+        return len(g) - 2, 1.0
+    k = max(i for i in range(len(g) - 1) if g[i] <= u)
+    return k, (u - g[k]) / (g[k + 1] - g[k])
+
+
+def mean_added_resistance(amplitudes, speeds, rows, u):
+    """sum_i a_i^2 T_ii(u) [N]: the mean added resistance at speed u [m/s] of a sea of component amplitudes
+    a_i [m], T_ii tabulated at ``speeds`` (rows, as :class:`SlowlyVaryingAddedResistance` takes them)."""
+    rows = np.atleast_2d(np.asarray(rows, dtype=float))
+    k, theta = interpolation_weights(list(speeds), u)
+    row = rows[k] if theta == 0.0 else (1 - theta) * rows[k] + theta * rows[k + 1]
+    return float(np.sum(np.asarray(amplitudes, dtype=float) ** 2 * row))
+
+
 class SlowlyVaryingAddedResistance:
     """R_waves(t) by Newman's approximation (module docstring) from the sea's components and the mean drift
-    coefficients T_ii = R_aw(w_i) / zeta_a^2 [N/m^2] of each component at the ship's (nominal) speed."""
+    coefficients T_ii(u) = R_aw(w_i; u) / zeta_a^2 [N/m^2] of each component, tabulated at the ship speeds
+    ``speeds`` [m/s] (rows of ``r_aw_per_a2``; one row and no speeds: the same at every speed).
 
-    def __init__(self, components, r_aw_per_a2, speed):
+    The force is taken at the ship's running speed u: T_ii(u) linear between the two tabulated speeds about
+    u (held at the table's ends), so R_waves(t; u) = (1 - theta) R_k(t) + theta R_k+1(t), R_k the double sum
+    with row k -- exact for the interpolated coefficients, since the sum is linear in T.  The phases of the
+    difference-frequency terms stay those of the nominal ``speed`` (the hull's linear seakeeping runs
+    there: the waves the hull meets are the nominal speed's)."""
+
+    def __init__(self, components, r_aw_per_a2, speed, speeds=None):
         from .waves import WaveSumsOnSteps
 
-        t = np.asarray(r_aw_per_a2, dtype=float)
-        if t.shape != components.omega.shape or not np.all(np.isfinite(t)):
-            raise ValueError(f"r_aw_per_a2: expected {components.omega.size} finite values (one per component), "
+        t = np.atleast_2d(np.asarray(r_aw_per_a2, dtype=float))
+        n = components.omega.size
+        if t.shape[1] != n or not np.all(np.isfinite(t)):
+            raise ValueError(f"r_aw_per_a2: expected rows of {n} finite values (one per component), "
                              f"got shape {t.shape}")
+        grid = np.zeros(1) if speeds is None else np.asarray(speeds, dtype=float).ravel()
+        if grid.size != t.shape[0] or not np.all(np.isfinite(grid)) or np.any(np.diff(grid) <= 0):
+            raise ValueError(f"speeds = {list(grid)!r}: expected {t.shape[0]} increasing finite speeds [m/s], one "
+                             "per row of r_aw_per_a2")
+        self.speeds, self.table = grid, t
+        self._grid = grid.tolist()
         c = components.complex_amplitudes(0.0)
-        self.mean = float(np.sum(components.amplitude**2 * t))
-        # Re and Im of A_T and A: Im(sum c e^{iwt}) = Re(sum (-i c) e^{iwt})
-        columns = np.stack([t * c, -1j * t * c, c, -1j * c], axis=1)
-        self._sums = WaveSumsOnSteps(components.encounter_frequency(speed), columns, components.ramp)
-        self._ramp = components.ramp
+        self._amplitudes = components.amplitude
+        # Re and Im of A_T(row k) and of A: Im(sum c e^{iwt}) = Re(sum (-i c) e^{iwt})
+        columns = [c, -1j * c] + [col for row in t for col in (row * c, -1j * row * c)]
+        self._sums = WaveSumsOnSteps(components.encounter_frequency(speed), np.stack(columns, axis=1),
+                                     components.ramp)
 
-    def at(self, t, step=0.0):
-        """R_waves [N] at time t [s] (ramped twice: it is second order in the elevation)."""
+    def mean(self, u=0.0):
+        """The mean added resistance sum_i a_i^2 T_ii(u) [N] (the balance's, at speed u)."""
+        return mean_added_resistance(self._amplitudes, self._grid, self.table, u)
+
+    def at(self, t, step=0.0, u=0.0):
+        """R_waves [N] at time t [s] and ship speed u [m/s] (ramped twice: it is second order in the
+        elevation)."""
         found = self._sums.on_grid(t, step)
         s = self._sums.at(t) if found is None else found[0][found[1]]
-        return float(s[0] * s[2] + s[1] * s[3])
+        k, theta = interpolation_weights(self._grid, u)
+        a_re, a_im = s[0], s[1]
+        r = s[2 + 2 * k] * a_re + s[3 + 2 * k] * a_im
+        if theta != 0.0:
+            r += theta * (s[4 + 2 * k] * a_re + s[5 + 2 * k] * a_im - r)
+        return float(r)
 
     def snapshot(self):
         return self._sums.snapshot()

@@ -84,6 +84,14 @@ def system_of(scenario: Scenario, source="scenario"):
     return units, conns, scenario.simulation.step
 
 
+def unit_step_sizes(scenario: Scenario, source="scenario"):
+    """{unit: its own communication step [s]} of the units that have one (Unit.step: a whole multiple of the
+    base step, libcosim's decimation factor; OSP's Simulator stepSize)."""
+    from .system_files import scenario_system
+
+    return {name: u.step for name, u in scenario_system(scenario, source).units.items() if u.step is not None}
+
+
 def fmpy_prefix_clashes(names):
     """(a, b) pairs of unit names where a is a prefix of b.  fmpy's ``simulate_ssp`` gives unit a every
     parameter whose name starts with a (without the dot), so 'foil' takes 'foil_controller.feathering' as
@@ -121,6 +129,7 @@ def export_osp(scenario: Scenario, out_dir, source="scenario", native=False):
     ET.SubElement(root, f"{{{OSP_NS}}}BaseStepSize").text = repr(step)
     ET.SubElement(root, f"{{{OSP_NS}}}Algorithm").text = "fixedStep"
     sims = ET.SubElement(root, f"{{{OSP_NS}}}Simulators")
+    own_steps = unit_step_sizes(scenario, source)
     written = set()
     for instance, (model, fmu, params, groups) in units.items():
         md_vars = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
@@ -129,7 +138,8 @@ def export_osp(scenario: Scenario, out_dir, source="scenario", native=False):
             if groups:  # the unit's kind declares its OSP interface
                 _write_osp_model_description(out / f"{model}_OspModelDescription.xml", groups, md_vars)
             written.add(model)
-        s = ET.SubElement(sims, f"{{{OSP_NS}}}Simulator", name=instance, source=f"{model}.fmu")
+        s = ET.SubElement(sims, f"{{{OSP_NS}}}Simulator", name=instance, source=f"{model}.fmu",
+                          **({"stepSize": repr(own_steps[instance])} if instance in own_steps else {}))
         init = ET.SubElement(s, f"{{{OSP_NS}}}InitialValues")
         for key, value in params.items():
             kind, text = _typed_value(md_vars, key, value)

@@ -309,6 +309,7 @@ class UnitPlan:
     feedthrough: bool
     cleanup: bool = False
     stepwise: int = 0  # how many of ``outputs`` (the first) a connection reads: read every step, the rest per record
+    every: int = 1  # the unit steps every so many macro steps (its own communication step, Unit.step)
 
 
 @dataclass
@@ -388,6 +389,9 @@ class CoSimulation:
                                       if v not in recorded]
             p.outputs = [v for v in every if v in read] + [v for v in every if v not in read]
             p.stepwise = sum(v in read for v in every)
+            p.every = self.steps_per_unit_step(p.unit, system.source)
+            if p.every > 1:  # its outputs change only when it steps: all read then, none at a record
+                p.stepwise = len(p.outputs)
         offset, index = 0, {}
         for name, p in plans.items():
             for v in p.outputs:
@@ -413,6 +417,18 @@ class CoSimulation:
                 p.parameters[v.name] = value
         order = step_order(system, connections, {n: p.feedthrough for n, p in plans.items()})
         return plans, connections, order
+
+    def steps_per_unit_step(self, unit: Unit, source="scenario"):
+        """How many macro steps (simulation.step) the unit's own communication step spans: 1, or the whole
+        number ``unit.step`` / simulation.step (refused when it is not one)."""
+        if unit.step is None:
+            return 1
+        h = self.scenario.simulation.step
+        m = int(round(unit.step / h))
+        if m < 1 or abs(m * h - unit.step) > 1e-9 * unit.step:
+            raise ScenarioError(f"{source}: unit {unit.name!r}: step {unit.step!r} s; expected a whole multiple of "
+                                f"simulation.step = {h!r} s")
+        return m
 
     def _units(self, plans):
         units = {}
@@ -474,7 +490,7 @@ class CoSimulation:
 
             where = [order.units.index(at.unit) if at.unit in order.units else 0, start]
             loop = _compile_loop(stepping, gathers, jacobi, bus, recorder.data, check_finite, events(observers),
-                                 where, watchdog, pacer, stride)
+                                 where, watchdog, pacer, stride, [plans[name].every for name in order.units])
             if pacer is not None:
                 pacer.start(start)
             try:
@@ -621,7 +637,7 @@ class _Gather:
 
 
 def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where, watchdog=None, pacer=None,
-                  stride=1):
+                  stride=1, every=None):
     """The step loop for this graph, generated as Python source: each unit's calls straight to its FMU's C
     functions with its preallocated buffers, in the derived order (what the hand-written loop did for
     three units, for any graph).  ``where`` gets the unit index (or the label of the work in hand) and the
@@ -631,7 +647,15 @@ def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where
     :class:`~flapfoil.orchestrator.observers.watchdog.UnitWatchdog` that times every unit's step (only when given);
     ``pacer``: a :class:`~flapfoil.orchestrator.observers.pacing.RealTimePacer` called after every step (only when
     given: a run that is not paced has no line for it).  ``stride``: the run records every ``stride`` steps
-    (row k // stride of ``data``); a unit's outputs that no connection reads are read only then."""
+    (row k // stride of ``data``); a unit's outputs that no connection reads are read only then.
+
+    ``every[j]`` = m > 1: unit j has its own communication step m h (Unit.step), as in libcosim's fixed-step
+    algorithm (its decimation factor).  Jacobi, libcosim's scheme: the unit steps from t = k h to t + m h
+    when k is a multiple of m, from the inputs it was given at t, and its outputs reach the bus when the
+    master reaches t + m h.  Gauss-Seidel: it steps over the m h that end at the master's t + h, once the
+    units before it have stepped there, from their outputs at t + h.  Either way its outputs are held
+    between its steps, and a checkpoint between them finds it where it stepped last."""
+    every = every or [1] * len(units)
     ns = {"take": bus.take, "row": bus, "data": data, "isfinite": math.isfinite, "ones": np.ones(bus.size),
           "check_finite": check_finite, "events": events, "where": where, "pace": pacer}
     gather, setr, step, getr, getrec = [], [], [], [], []
@@ -651,24 +675,37 @@ def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where
         gather.append(lines)
         setr.append([f"s = set{j}(c{j}, ivr{j}, nin{j}, ival{j})", f"if s > 1: fail{j}(s, 'fmi2SetReal')"]
                     if u._n_in else [])
-        step.append([f"s = do{j}(c{j}, t, h, 1)", f"if s > 1: fail{j}(s, 'fmi2DoStep')"])
+        m = every[j]
+        if m > 1:
+            start_at = "t" if jacobi else f"(k - {m - 1}) * h"
+            step.append([f"s = do{j}(c{j}, {start_at}, {m} * h, 1)", f"if s > 1: fail{j}(s, 'fmi2DoStep')"])
+        else:
+            step.append([f"s = do{j}(c{j}, t, h, 1)", f"if s > 1: fail{j}(s, 'fmi2DoStep')"])
         getr.append([f"s = get{j}(c{j}, ovr{j}, nstep{j}, oval{j})", f"if s > 1: fail{j}(s, 'fmi2GetReal')"]
                     if u._n_step else [])
         ns.update({f"nstep{j}": u._n_step, f"rvr{j}": u._rec_vr, f"nrec{j}": u._n_rec, f"rval{j}": u._rec_val})
         if u._n_rec:
             getrec.append([f"u = {j}", f"s = get{j}(c{j}, rvr{j}, nrec{j}, rval{j})",
                            f"if s > 1: fail{j}(s, 'fmi2GetReal')"])
+    def when(j, lines, phase):
+        """``lines`` under the condition that unit j takes part in this macro step's ``phase``."""
+        m = every[j]
+        if m == 1 or not lines:
+            return lines
+        test = f"k % {m} == 0" if phase == "start" else f"(k + 1) % {m} == 0"
+        return [f"if {test}:"] + ["    " + line for line in lines]
+
     body = []
     if jacobi:  # every unit steps from the outputs of t; then all outputs, then all inputs
         for j in range(len(units)):
-            body += [f"u = {j}"] + step[j]
+            body += [f"u = {j}"] + when(j, step[j], "start")
         for j in range(len(units)):
-            body += ([f"u = {j}"] + getr[j]) if getr[j] else []
+            body += ([f"u = {j}"] + when(j, getr[j], "end")) if getr[j] else []
         for j in range(len(units)):
-            body += ([f"u = {j}"] + gather[j] + setr[j]) if setr[j] else []
+            body += ([f"u = {j}"] + when(j, gather[j] + setr[j], "end")) if setr[j] else []
     else:  # Gauss-Seidel: each unit reads the bus as the units before it left it
         for j in range(len(units)):
-            body += [f"u = {j}"] + gather[j] + setr[j] + step[j] + getr[j]
+            body += [f"u = {j}"] + when(j, gather[j] + setr[j] + step[j] + getr[j], "end")
     src = ["def loop(start, n, h, next_event):",
            "    u = 0",
            "    k = start",

@@ -270,6 +270,8 @@ class _SystemUnitFields(_Section):
     parameters: dict[str, float | int | str | bool] = Field(default_factory=dict,
                                                             description="FMU variable values (parameters, "
                                                                         "or the value of an unconnected input)")
+    step: Optional[float] = Field(default=None, gt=0, description="the unit's own communication step [s], a "
+                                  "whole multiple of simulation.step (default: simulation.step; OSP's stepSize)")
 
     @model_validator(mode="before")
     @classmethod

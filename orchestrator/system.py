@@ -60,6 +60,7 @@ class Unit:
     role: str | None = None  # what a foreign FMU stands in for (hull, wing, controller), if anything
     section: object = None  # the unit's own section of its kind (None: the scenario's; see UnitKind.section_of)
     from_file: bool = False  # read from a system structure file: the scenario's sea overrides its values
+    step: float | None = None  # its communication step [s], a whole multiple of the run's (None: the run's)
 
     @property
     def acts_as(self):
@@ -115,6 +116,8 @@ class System:
                 if u.section is not None and key:
                     entry[key] = u.section.model_dump(mode="json")
             units[name] = entry
+            if u.step is not None:  # its own communication step
+                entry["step"] = u.step
         return {"units": units, "connections": [str(c) for c in self.connections]}
 
 
@@ -260,6 +263,7 @@ PROPULSION_CONNECTIONS = ("hull.heave -> propeller.heave", "hull.pitch -> propel
                           "machinery.shaft_speed -> propeller.shaft_speed",
                           "surge.ship_speed -> propeller.ship_speed",
                           "propeller.propeller_torque -> machinery.propeller_torque",
+                          "propeller.propeller_torque_coefficient -> machinery.propeller_torque_coefficient",
                           "propeller.propeller_thrust -> surge.propeller_thrust",
                           "propulsion_controller.shaft_speed_setpoint -> machinery.shaft_speed_setpoint",
                           "machinery.brake_power -> propulsion_controller.brake_power",
@@ -273,10 +277,12 @@ def with_propulsion(scenario, system: System) -> System:
     if section is None or section.mode is None:
         return system
     for name, kind in PROPULSION_UNITS:
-        system.units[name] = Unit(name, kind)
+        system.units[name] = Unit(name, kind, step=section.step)
     for text in PROPULSION_CONNECTIONS:
         system.connections.append(Connection(*parse_connection(text, system.source)))
     for name, unit in list(system.units.items()):
         if kinds.role_of(unit).foil:
             system.connections.append(Connection(name, "thrust", "surge", "foil_thrust"))
+        if unit.kind == "controller":  # the pitch law's speed: the ship's, not the nominal constant
+            system.connections.append(Connection("surge", "ship_speed", name, "measured_speed"))
     return system

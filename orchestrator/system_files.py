@@ -13,6 +13,7 @@ comparison run without the wing and the results know which unit is the hull and 
 from __future__ import annotations
 
 import hashlib
+import math
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -72,6 +73,16 @@ def _unit(name, fmu, parameters):
     return Unit(name, "fmu", fmu=str(fmu), parameters=parameters, role=role, from_file=True)
 
 
+def _number_attribute(text, where):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (math.isfinite(value) and value > 0):
+        raise ScenarioError(f"{where}: {text!r}; expected a step size > 0 s")
+    return value
+
+
 def _read_osp(path: Path) -> System:
     root = ET.parse(path).getroot()
     ns = {"osp": OSP_NS}
@@ -83,6 +94,8 @@ def _read_osp(path: Path) -> System:
         params = {iv.get("variable"): _value(iv, f"{path}: simulator {name!r}, initial value {iv.get('variable')!r}")
                   for iv in sim.iterfind("osp:InitialValues/osp:InitialValue", ns)}
         units[name] = _unit(name, fmu, params)
+        if sim.get("stepSize"):  # its own step, a multiple of the base step (libcosim's decimation factor)
+            units[name].step = _number_attribute(sim.get("stepSize"), f"{path}: simulator {name!r}, stepSize")
     if root.find("osp:Connections/osp:VariableGroupConnection", ns) is not None:
         raise ScenarioError(f"{path}: VariableGroupConnection is not supported; expected VariableConnection "
                             "(one output to one input)")
@@ -206,6 +219,6 @@ def system_from_section(scenario, source="scenario") -> System:
     for name, u in sec.units.items():
         kind = u.kind or FOREIGN
         units[name] = Unit(name, kind, fmu=u.fmu, parameters=dict(u.parameters), variables=dict(u.variables),
-                           role=u.role, section=u.own_section())
+                           role=u.role, section=u.own_section(), step=u.step)
     where = f"{source}: key 'system.connections'"
     return System(units, [Connection(*parse_connection(text, where)) for text in sec.connections], source)

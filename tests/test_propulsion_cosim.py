@@ -75,20 +75,23 @@ def test_in_calm_water_the_steady_state_is_the_operating_point(mode):
     assert summary["calm_water_ship_speed_kn"] == pytest.approx(op.ship_speed / KNOT, rel=1e-6)
 
 
-def test_the_co_simulation_is_the_reference_coupling():
+@pytest.mark.parametrize("step", [0.05, 0.5])
+def test_the_co_simulation_is_the_reference_coupling(step):
     """The four FMUs under the master step for step as models/propulsion_reference.py couples the models:
-    the shaft and the ship started off their balance, at the design shaft speed in calm water."""
+    the shaft and the ship started off their balance, at the design shaft speed in calm water; the
+    propulsion units at the run's step and at ten of them (their own step, the master's multirate)."""
     from flapfoil.models.propulsion_reference import PropulsionSystem
 
     particulars, d = _design()
     op = d["operating_point"]
     w0, u0 = 0.9 * op.shaft_speed, 0.9 * op.ship_speed
     reference = PropulsionSystem.from_design(particulars, d, w0, u0, trim=False)
-    rec = reference.run(60.0, 0.05, op.shaft_speed)
+    rec = reference.run(60.0, step, op.shaft_speed)
     scenario = load_scenario(POWER, CALM + ["propulsion.mode=constant_shaft_speed", "simulation.duration=60",
-                                            "simulation.output_interval=0.05"])
+                                            f"simulation.output_interval={step}", f"propulsion.step={step}"])
     ds = run_scenario(_started_off(scenario, u0, w0, 0.0), write=False)[1]
     n = min(ds.time.size - 1, rec.shape[0])
+    assert n == round(60.0 / step)
     for column, name in ((1, "shaft_speed"), (2, "ship_speed"), (3, "brake_power")):
         ours, theirs = ds[name].values[1:n + 1], rec[:n, column]
         # the governor's gains are the speed governor's at the operating point of the setting, solved by the
@@ -98,7 +101,7 @@ def test_the_co_simulation_is_the_reference_coupling():
 
 
 def test_the_summary_has_the_propulsion_keys_with_and_without_the_foil():
-    scenario = load_scenario(POWER, ["simulation.duration=120", "sea.hs=3.0", "output.plots=false"])
+    scenario = load_scenario(POWER, ["simulation.duration=420", "sea.hs=3.0", "output.plots=false"])
     summary = run_scenario(scenario, write=False)[0]
     for key in ("mean_ship_speed_kn", "speed_loss_kn", "mean_delivered_power_kW", "mean_brake_power_kW",
                 "propeller_emergence_fraction", "mean_ship_speed_without_foil_kn",
@@ -168,7 +171,9 @@ def test_the_osp_export_of_the_propulsion_system_runs_in_libcosim_like_the_jacob
     """The hull, the wing, its controller and the four propulsion FMUs from `flapfoil export osp` in libcosim:
     the ship speed, the shaft speed, the thrust and the brake power as the Jacobi master gives them.  libcosim
     passes on the outputs' start values at the first step, the master the outputs after initialisation: the
-    FMUs' start values are the paper ship's design point, the run's start, so the two agree."""
+    FMUs' start values are the paper ship's design point, the run's start, so the two agree.  The propulsion
+    units step every propulsion.step (0.5 s, OSP's stepSize: libcosim's decimation factor 10), in libcosim
+    and in the master alike; libcosim's observer samples them at their own steps, the last at 59.5 s."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 
@@ -188,5 +193,51 @@ def test_the_osp_export_of_the_propulsion_system_runs_in_libcosim_like_the_jacob
     reference = jacobi_reference(scenario)
     for name, (t, values) in lib.items():
         ours = np.interp(t, reference.time.values, reference[name].values)
-        assert t[-1] >= 59.9
+        assert t[-1] >= 60.0 - scenario.propulsion.step - 1e-9 and np.all(np.diff(t) > scenario.propulsion.step - 1e-9)
         assert np.max(np.abs(values - ours)) <= 1e-6 * np.abs(reference[name].values).max(), name
+
+
+def test_a_propulsion_run_resumed_between_its_units_steps_equals_the_uninterrupted_run(tmp_path):
+    """The propulsion units step every 0.5 s, the checkpoint falls 0.05 s after one of their steps: resumed,
+    the run repeats the uninterrupted one bit for bit (their outputs held, their next step where it was due)."""
+    from flapfoil.orchestrator.master import Checkpoint, CoSimulation
+    from flapfoil.orchestrator.scenario import check_against_hull
+
+    scenario = load_scenario(POWER, ["simulation.duration=12", "sea.hs=3.0", "simulation.output_interval=0.05"])
+    sim = CoSimulation(scenario, check_against_hull(scenario))
+    whole = sim.run()
+    checkpoint = Checkpoint(tmp_path / "checkpoint.npz", scenario.digest())
+    sim.run(duration=9.0, checkpoint=checkpoint, checkpoint_every=5.05)  # the last checkpoint: t = 5.05 s
+    resumed = sim.run(resume=checkpoint)
+    assert not whole.failed and not resumed.failed
+    speed = whole.columns["surge.ship_speed"]
+    # held between the propulsion's steps: changes only at multiples of 0.5 s (every tenth record)
+    changes = np.flatnonzero(np.diff(speed) != 0) + 1
+    assert changes.size > 5 and np.all(changes % 10 == 0)
+    for k in whole.columns:
+        np.testing.assert_array_equal(resumed.columns[k], whole.columns[k], err_msg=k)
+
+
+def test_a_unit_step_that_is_not_a_multiple_of_the_run_step_is_refused():
+    from flapfoil.orchestrator.master import CoSimulation
+    from flapfoil.orchestrator.scenario import check_against_hull
+
+    scenario = load_scenario(POWER, ["propulsion.step=0.125", "simulation.duration=1"])
+    with pytest.raises(ScenarioError) as err:
+        CoSimulation(scenario, check_against_hull(scenario)).run()
+    assert "step 0.125" in str(err.value) and "simulation.step = 0.05" in str(err.value) and "surge" in str(err.value)
+
+
+def test_the_mean_speed_at_constant_power_in_waves_is_the_mean_balance_within_one_percent():
+    """Issue 35's check: R_calm(u) + R_aw(u) - T_foil = (1 - t) T(u) at the run's mean delivered power, R_aw
+    the surge's own method at the running speed, against the co-simulation's mean speed, with and without
+    the foil, in the paper's sea (Hs 5 m; the propeller emerges 17 % of the time there, its losses in the
+    co-simulation only), 40 minutes after the statistics start."""
+    scenario = load_scenario(POWER, ["simulation.duration=2700", "output.plots=false"])
+    summary = run_scenario(scenario, write=False)[0]
+    for twin in ("", "_without_foil"):
+        run, balance = summary[f"mean_ship_speed{twin}_kn"], summary[f"mean_balance_ship_speed{twin}_kn"]
+        assert abs(run / balance - 1) <= 0.01, (twin, run, balance)
+    assert summary["mean_ship_speed_kn"] > summary["mean_ship_speed_without_foil_kn"] + 0.5
+    low, high = summary["speed_loss_range_kn"]
+    assert low <= summary["speed_loss_by_method_kn"][summary["propulsion_added_resistance_method"]] <= high

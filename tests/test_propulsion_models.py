@@ -223,7 +223,7 @@ def test_slowly_varying_added_resistance_equals_the_double_sum():
     t = np.array([2.0, 30.0, 333.3, 1800.0])
     np.testing.assert_allclose([sv.at(float(x)) for x in t], slowly_varying_double_sum(comps, r_aw, t, 5.45),
                                rtol=1e-10)
-    assert sv.mean == pytest.approx(float(np.sum(comps.amplitude**2 * r_aw)), rel=1e-14)
+    assert sv.mean() == pytest.approx(float(np.sum(comps.amplitude**2 * r_aw)), rel=1e-14)
     assert sv.at(1800.0, 0.05) == pytest.approx(sv.at(1800.0), rel=1e-10)
 
 
@@ -376,7 +376,7 @@ def test_mean_speed_at_constant_power_in_waves_is_the_mean_balance(paper):
         assert np.mean(tail[:, 3]) == pytest.approx(target, rel=5e-3)
         assert np.std(tail[:, 2]) > 0.0  # the sea moves the ship
         r_aw_mean = np.mean(tail[:, 6])
-        assert r_aw_mean == pytest.approx(SlowlyVaryingAddedResistance(comps, r_aw_per_a2, op.ship_speed).mean,
+        assert r_aw_mean == pytest.approx(SlowlyVaryingAddedResistance(comps, r_aw_per_a2, op.ship_speed).mean(),
                                           rel=0.15)  # the record's mean of Newman's force
         balance = speed_at_shaft_speed(sp, f.thrust_deduction, surge.resistance, float(np.mean(tail[:, 1])),
                                        foil_thrust=t_foil, added_resistance=r_aw_mean)

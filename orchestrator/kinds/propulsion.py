@@ -16,6 +16,7 @@ import math
 from dataclasses import asdict
 from typing import Literal, Optional
 
+import numpy as np
 from pydantic import Field
 
 from flapfoil.fmus.build import UNITS
@@ -43,12 +44,17 @@ class PropulsionSection(Section):
                                            "held [kn] (default: the design speed)")
     shaft_speed_rpm: Optional[float] = Field(default=None, gt=0, description="constant_shaft_speed: the shaft "
                                              "speed held [rpm] (default: the design point's)")
+    step: Optional[float] = Field(default=0.5, gt=0, description="the propulsion units' own communication "
+                                  "step [s], a whole multiple of simulation.step (null: simulation.step); the "
+                                  "surge and the engine are slow beside the waves, and a quarter of the encounter "
+                                  "period still samples the propeller's inflow (docs/propulsion.md: the study)")
     governor_bandwidth: float = Field(default=4.0, gt=0, le=50, description="the shaft-speed governor's "
                                       "closed-loop bandwidth [rad/s]")
     wave_inflow: bool = Field(default=True, description="the incident wave's axial velocity at the propeller")
-    added_resistance_method: Literal["gerritsma_beukelman", "gerritsma_beukelman_faltinsen", "snnm"] = Field(
-        default="gerritsma_beukelman", description="the added resistance R_waves the surge takes, its mean and "
-        "Newman's slow variation (the balance's headline method by default)")
+    added_resistance_method: Literal["auto", "gerritsma_beukelman", "gerritsma_beukelman_faltinsen", "snnm"] = Field(
+        default="auto", description="the added resistance R_waves the surge takes, its mean and Newman's slow "
+        "variation; auto: SNNM above Fn 0.2, Gerritsma-Beukelman at or below it (docs/propulsion.md: why); "
+        "the summary gives the mean balance by every method beside it")
 
 
 @functools.lru_cache(maxsize=8)
@@ -60,18 +66,33 @@ def _design(particulars_json, design_speed):
 
 
 def particulars(sim):
+    from flapfoil.models.added_resistance import load_sections, sections_path_for
+    from flapfoil.models.hydrodynamic_database import database_source
     from flapfoil.models.resistance_balance import hull_particulars
 
-    p = hull_particulars(sim.db, None, sim.scenario.ship.form.overrides())
+    sections = load_sections(sections_path_for(*database_source(sim.scenario.ship.hull)))
+    p = hull_particulars(sim.db, sections, sim.scenario.ship.form.overrides())
     if p is None:
         raise ScenarioError(f"key 'propulsion': hull {sim.scenario.ship.hull!r} has no Holtrop-Mennen "
                             "particulars; expected a hull with them (its mesh or its database)")
     return p
 
 
+def _cached(sim, key, compute):
+    """One value per run (the CoSimulation and its bare-hull comparison share it)."""
+    cache = sim.__dict__.setdefault("_propulsion_cache", {})
+    if key not in cache:
+        cache[key] = compute()
+    return cache[key]
+
+
 def propulsion_design(sim):
     """(particulars, the design dict of size_propulsion, the calm-water operating point at the setting, the
-    setting in SI, the surge's mass and added mass)."""
+    setting in SI, the surge's mass and added mass), once per run."""
+    return _cached(sim, "design", lambda: _propulsion_design(sim))
+
+
+def _propulsion_design(sim):
     from flapfoil.models.operating_point import operating_point, speed_at_delivered_power
     from flapfoil.models.surge import holtrop_mennen_resistance, soding_surge_added_mass
 
@@ -111,8 +132,43 @@ def propulsion_design(sim):
     return p, d, op, setting, mass, soding_surge_added_mass(p.displacement_volume, p.length, p.rho)
 
 
+def surge_method(sim):
+    """The added-resistance method the surge takes: the section's, or for ``auto`` SNNM above Fn 0.2 (Fn on
+    the length of the ship's database at the nominal speed) and Gerritsma-Beukelman at or below it.  At Fn 0.2
+    the three methods are within 0.3 points of each other on Journee's Wigley hulls (docs/hull_pipeline.md);
+    above it the strip method's peak keeps growing with speed and SNNM's does not, and Wigley I measured at
+    Fn 0.3 has the strip method (with Faltinsen's reflection) 45 % off the peaks, SNNM 24 % (issue 35)."""
+    from flapfoil.models.constants import GRAVITY
+
+    method = sim.scenario.propulsion.added_resistance_method
+    if method != "auto":
+        return method
+    return "snnm" if sim.speed / math.sqrt(GRAVITY * sim.length) > 0.2 else "gerritsma_beukelman"
+
+
+def statistics_start(sim):
+    """The time [s] the propulsion's statistics start: the sea's ramp, then five surge time constants
+    (m + A11) / R'(u) at the calm-water point of the setting, the speed's settling from where the run
+    starts to the waves' mean."""
+    p, d, op, _, mass, added = propulsion_design(sim)
+    from flapfoil.models.surge import holtrop_mennen_resistance
+
+    r = _cached(sim, "resistance", lambda: holtrop_mennen_resistance(p, d["version"]))
+    u = op.ship_speed
+    slope = (r(u * 1.01) - r(u * 0.99)) / (0.02 * u)
+    return float(sim.scenario.sea.ramp) + 5.0 * (mass + added) / slope
+
+
+def _window(columns, sim):
+    """The columns from :func:`statistics_start` on (None when the record ends before it)."""
+    if columns is None or "time" not in columns:
+        return columns
+    keep = np.asarray(columns["time"]) >= statistics_start(sim)
+    return {k: np.asarray(v)[keep] for k, v in columns.items()} if keep.any() else None
+
+
 def _mean(columns, key):
-    return float(columns[key].mean()) if columns is not None and key in columns and len(columns[key]) else None
+    return float(np.mean(columns[key])) if columns is not None and key in columns and len(columns[key]) else None
 
 
 def _with_twin(out, key, unit, columns, bare, variable, scale):
@@ -125,16 +181,46 @@ def _with_twin(out, key, unit, columns, bare, variable, scale):
         out[f"{key}_without_foil_{unit}"] = twin * scale
 
 
-def added_resistance_coefficients(sim, system):
-    """(R_aw(w_i)/zeta_a^2 [N/m^2] of each of the sea's components, whose RAOs they came from): the section's
-    added-resistance method (models/added_resistance_methods.added_resistance_curves_by_method) on the
-    frequency-domain RAOs of this system, with its foils under the paper law when it has them
-    (models/coupled_frequency_domain.py), else the bare hull's; (None, why not) where that reference does not
-    model the system."""
+class _AtSpeed:
+    """The run's CoSimulation seen at another ship speed (what the frequency-domain models read of it)."""
+
+    def __init__(self, sim, speed):
+        self._sim, self.speed = sim, float(speed)
+
+    def __getattr__(self, name):
+        return getattr(self._sim, name)
+
+
+@functools.lru_cache(maxsize=4)
+def _hull(name):
+    from flapfoil.models.hull_geometry import load_hull
+
+    return load_hull(name)
+
+
+def added_resistance_speeds(sim):
+    """The ship speeds [m/s] the surge's added resistance is tabulated at: the database's stored speeds above
+    rest (their own coefficients, nothing derived; the foils' linear model needs a forward speed), 0.5 m/s
+    apart at least, up to the first past 1.15 times the faster of the nominal speed and the calm-water speed
+    of the setting (a ship in waves runs slower).  Below the lowest the surge holds its row."""
+    _, _, op, _, _, _ = propulsion_design(sim)
+    top = 1.15 * max(sim.speed, op.ship_speed)
+    grid = []
+    for u in sorted(float(v) for v in sim.db.speeds if v > 0):
+        if not grid or u - grid[-1] >= 0.5:
+            grid.append(u)
+            if u >= top:
+                break
+    return grid
+
+
+def _curves_at(sim, system, speed):
+    """{method: (R_aw/zeta_a^2 without the foils, with them)} at ``speed`` on the frequency-domain RAOs there
+    (models/added_resistance_methods.added_resistance_curves_by_method), with the foils under the paper law
+    when the system has them; (None, why not) where that reference does not model the system."""
     from flapfoil.models.added_resistance import load_sections, sections_path_for
     from flapfoil.models.added_resistance_methods import added_resistance_curves_by_method
     from flapfoil.models.coupled_frequency_domain import coupled_raos
-    from flapfoil.models.hull_geometry import load_hull
     from flapfoil.models.hydrodynamic_database import database_source
     from flapfoil.models.seakeeping import response_amplitude_operators
 
@@ -142,16 +228,12 @@ def added_resistance_coefficients(sim, system):
     from . import role_of
 
     scenario = sim.scenario
-    method = scenario.propulsion.added_resistance_method
-    if scenario.sea.kind == "calm":
-        return None, "calm water"
-    if scenario.sea.heading_deg != 180.0 or (scenario.sea.spreading_s or 0.0) > 0:
-        return None, "the frequency-domain RAOs are of long-crested head seas only"
     components = sea_components(scenario, sim.length)
     sections = load_sections(sections_path_for(*database_source(scenario.ship.hull)))
-    bare = response_amplitude_operators(sim.db, sim.speed, components.omega)
+    at = _AtSpeed(sim, speed)
+    bare = response_amplitude_operators(sim.db, speed, components.omega)
     foils = [(n, u) for n, u in system.units.items() if role_of(u).foil]
-    raos, whose = bare, "the bare hull"
+    raos = bare
     if foils:
         c = scenario.controller
         models = []
@@ -160,15 +242,41 @@ def added_resistance_coefficients(sim, system):
             w, why = kind.reference_foil(name, unit, scenario)
             if w is None or c.law != "paper" or c.fmu is not None:
                 return None, "; ".join(why) or "the foils' controller is not the paper law"
-            models.append(kind.frequency_domain(w, sim))
+            models.append(kind.frequency_domain(w, at))
         raos = coupled_raos(sim.db, models, [c.feathering] * len(models), components.omega,
                             angle_reference=c.angle_reference, measures=c.measures)
-        whose = f"the hull with {len(models)} foil{'s' if len(models) > 1 else ''} under the paper law"
-    curves = added_resistance_curves_by_method(load_hull(scenario.ship.hull), sections, bare, raos, sim.speed,
-                                               sim.x_r, components)
-    if method not in curves:
-        return None, f"added_resistance_method {method!r} does not cover the sea's heading"
-    return curves[method][1], f"{method} on the frequency-domain RAOs of {whose}"
+    return added_resistance_curves_by_method(_hull(scenario.ship.hull), sections, bare, raos, speed, sim.x_r,
+                                             components), ""
+
+
+def added_resistance_table(sim, system, method=None):
+    """(speeds [m/s], rows of R_aw(w_i; u)/zeta_a^2 [N/m^2], one per speed and sea component, what they are):
+    the section's added-resistance method on the frequency-domain RAOs of this system at each speed of
+    :func:`added_resistance_speeds` (its foils under the paper law when it has them, else the bare hull);
+    (None, None, why not) where that reference does not model the system.  ``method``: another method
+    than the surge's (:func:`surge_method`)."""
+    from . import role_of
+
+    scenario = sim.scenario
+    method = surge_method(sim) if method is None else method
+    if scenario.sea.kind == "calm":
+        return None, None, "calm water"
+    if scenario.sea.heading_deg != 180.0 or (scenario.sea.spreading_s or 0.0) > 0:
+        return None, None, "the frequency-domain RAOs are of long-crested head seas only"
+    n_foils = sum(1 for u in system.units.values() if role_of(u).foil)
+    speeds, rows = [], []
+    for u in added_resistance_speeds(sim):
+        curves, why = _cached(sim, ("curves", u), lambda: _curves_at(sim, sim.system, u))
+        if curves is None:
+            return None, None, why
+        if method not in curves:
+            return None, None, f"added_resistance_method {method!r} does not cover the sea's heading"
+        speeds.append(u)
+        rows.append(curves[method][1 if n_foils else 0])
+    whose = (f"the hull with {n_foils} foil{'s' if n_foils > 1 else ''} under the paper law" if n_foils
+             else "the bare hull")
+    return speeds, rows, (f"{method} on the frequency-domain RAOs of {whose}, at the running speed (tabulated at "
+                          f"{', '.join(f'{u / KNOT:.2f}' for u in speeds)} kn)")
 
 
 class _Propulsion(UnitKind):
@@ -201,17 +309,19 @@ class SurgeKind(_Propulsion):
 
     def parameters(self, unit, sim, system, interface, connections):
         p, d, op, _, mass, added = propulsion_design(sim)
-        coefficients, _ = added_resistance_coefficients(sim, system)
+        speeds, rows, _ = added_resistance_table(sim, system)
         return {"mass": mass, "added_mass": added, "thrust_deduction": d["factors"].thrust_deduction,
                 "initial_speed": op.ship_speed, "resistance_particulars": json.dumps(asdict(p)),
                 "resistance_version": int(d["version"]),
-                "added_resistance_coefficients": ",".join(repr(float(v)) for v in coefficients)
-                if coefficients is not None else "",
+                "added_resistance_coefficients": ";".join(",".join(repr(float(v)) for v in row) for row in rows)
+                if rows is not None else "",
+                "added_resistance_speeds": ",".join(repr(float(u)) for u in speeds) if speeds is not None else "",
                 **sea_parameters(sim.scenario, sim.length)}
 
     def run_statistics(self, name, unit, sim, columns, bare):
         _, _, op, _, _, _ = propulsion_design(sim)
-        out = {}
+        columns, bare = _window(columns, sim), _window(bare, sim)
+        out = {"propulsion_statistics_from_s": statistics_start(sim)}
         _with_twin(out, "mean_ship_speed", "kn", columns, bare, "ship_speed", 1 / KNOT)
         _with_twin(out, "mean_wave_resistance", "N", columns, bare, "wave_resistance", 1.0)
         # against calm water at the same setting: the operating point the run starts from
@@ -227,8 +337,9 @@ class PropellerKind(_Propulsion):
     name = "propeller"
     fmu_spec = UNITS["propeller"]
     inputs = ("shaft_speed", "ship_speed", "heave", "pitch")
-    outputs = recorded = ("propeller_thrust", "propeller_torque", "advance_ratio", "propeller_immersion",
-                          "disc_fraction", "delivered_power", "axial_wave_velocity")
+    recorded = ("propeller_thrust", "propeller_torque", "advance_ratio", "propeller_immersion", "disc_fraction",
+                "delivered_power", "axial_wave_velocity")
+    outputs = recorded + ("propeller_torque_coefficient",)
     description = "a Wageningen B-series propeller behind the hull: thrust, torque, ventilation near the surface"
     osp_groups = (("AngularVelocity", "shaft_speed_in", ["shaft_speed"]),
                   ("LinearVelocity", "ship_speed_in", ["ship_speed"]),
@@ -247,6 +358,7 @@ class PropellerKind(_Propulsion):
                 "wave_inflow": int(sim.scenario.propulsion.wave_inflow), **sea_parameters(sim.scenario, sim.length)}
 
     def run_statistics(self, name, unit, sim, columns, bare):
+        columns, bare = _window(columns, sim), _window(bare, sim)
         out = {}
         _with_twin(out, "mean_delivered_power", "kW", columns, bare, "delivered_power", 1e-3)
         _with_twin(out, "mean_propeller_thrust", "N", columns, bare, "propeller_thrust", 1.0)
@@ -259,7 +371,7 @@ class PropellerKind(_Propulsion):
 class MachineryKind(_Propulsion):
     name = "machinery"
     fmu_spec = UNITS["machinery"]
-    inputs = ("propeller_torque", "shaft_speed_setpoint")
+    inputs = ("propeller_torque", "propeller_torque_coefficient", "shaft_speed_setpoint")
     outputs = recorded = ("shaft_speed", "engine_speed", "fuel_index", "brake_power")
     direct_feedthrough = False
     description = "the engine (load diagram), gearbox and shaft with the shaft-speed governor"
@@ -282,6 +394,7 @@ class MachineryKind(_Propulsion):
                 "initial_propeller_torque": op.torque}
 
     def run_statistics(self, name, unit, sim, columns, bare):
+        columns, bare = _window(columns, sim), _window(bare, sim)
         out = {}
         _with_twin(out, "mean_brake_power", "kW", columns, bare, "brake_power", 1e-3)
         _with_twin(out, "mean_fuel_index", "fraction", columns, bare, "fuel_index", 1.0)
@@ -312,16 +425,27 @@ class PropulsionControllerKind(_Propulsion):
 
     def run_statistics(self, name, unit, sim, columns, bare):
         """The foils' saving: in power at the same speed (constant speed), in speed at the same power (constant
-        power), each against the run without the foils on the same waves."""
-        mode = self.section_of(unit, sim.scenario).mode
+        power), each against the run without the foils on the same waves; and the mean balance of the same
+        run by every added-resistance method (:func:`mean_balance_statistics`)."""
+        section = self.section_of(unit, sim.scenario)
+        mode = section.mode
+        method = surge_method(sim)
+        out = {"propulsion_added_resistance_method": method}
+        if _window(columns, sim) is None:
+            out["propulsion_statistics_note"] = (f"the record ends before the propulsion's statistics start at "
+                                                 f"{statistics_start(sim):.0f} s (the sea's ramp and five surge "
+                                                 "time constants): no speed, power or saving")
+        columns, bare = _window(columns, sim), _window(bare, sim)
+        out.update(mean_balance_statistics(sim, columns, bare))
+        if columns is None:
+            return out
         if bare is None:
-            return {"propulsion_note": "no run without the foils (the system has none): no saving"}
-        out = {}
+            out["propulsion_saving_note"] = "no run without the foils (the system has none): no saving"
+            return out
         p, p0 = _mean(columns, "brake_power"), _mean(bare, "brake_power")
         u, u0 = _mean(columns, "ship_speed"), _mean(bare, "ship_speed")
-        held = self.section_of(unit, sim.scenario).ship_speed_kn
         if mode == "constant_speed" and p is not None and p0:
-            setting = (held if held is not None else self.section_of(unit, sim.scenario).design_speed_kn) * KNOT
+            setting = (section.ship_speed_kn if section.ship_speed_kn is not None else section.design_speed_kn) * KNOT
             off = [who for who, v in (("with", u), ("without", u0)) if v is None or abs(v / setting - 1) > 0.01]
             if off:
                 out["propulsion_saving_note"] = (f"the run {' and '.join(off)} the foils did not hold the speed "
@@ -330,17 +454,105 @@ class PropulsionControllerKind(_Propulsion):
             else:
                 out["brake_power_saving_at_same_speed_fraction"] = 1.0 - p / p0
         astern = [who for who, cols in (("with", columns), ("without", bare))
-                  if "ship_speed" in cols and len(cols["ship_speed"]) and cols["ship_speed"].min() < 0]
+                  if "ship_speed" in cols and len(cols["ship_speed"]) and np.min(cols["ship_speed"]) < 0]
         if mode == "constant_power" and astern:
-            out["propulsion_saving_note"] = (f"the run {' and '.join(astern)} the foils was pushed astern: the "
-                                             "added resistance of the nominal speed, which the surge keeps, does "
-                                             "not hold there; no saving at the same power")
+            out["propulsion_saving_note"] = (f"the run {' and '.join(astern)} the foils was pushed astern "
+                                             "(the resistance ahead beyond the engine's thrust): no saving at "
+                                             "the same power")
         elif mode == "constant_power" and u is not None and u0:
             out["speed_gain_at_same_power_kn"] = (u - u0) / KNOT
             out["speed_gain_at_same_power_fraction"] = u / u0 - 1.0
-        out["propulsion_note"] = (f"{mode}: the ship's speed a state (surge), the foils and their controllers, and the "
-                                  "hull's linear seakeeping, at the nominal speed ship.speed_kn; R_waves: the mean "
-                                  "added resistance and Newman's slow variation by "
-                                  f"{self.section_of(unit, sim.scenario).added_resistance_method} on the "
-                                  "frequency-domain RAOs of the system (its foils under the paper law)")
+        out["propulsion_note"] = (f"{mode}: the ship's speed a state (surge), read by the foils' controllers; the "
+                                  "hull's linear seakeeping at the nominal speed ship.speed_kn "
+                                  f"({sim.speed / KNOT:.4g} kn); R_waves: the mean added resistance and Newman's "
+                                  f"slow variation by {method} on the frequency-domain RAOs of the system (its "
+                                  "foils under the paper law) at the running speed; statistics from "
+                                  f"{statistics_start(sim):.0f} s")
         return out
+
+
+def _foil_thrust(sim, columns):
+    """The mean thrust [N] of the system's foils in a run's columns (0 without foils)."""
+    from . import role_of
+
+    total = 0.0
+    for n in (n for n, u in sim.system.units.items() if role_of(u).foil):
+        for key in (f"{n}.thrust", "thrust"):
+            if columns is not None and key in columns:
+                total += _mean(columns, key)
+                break
+    return total
+
+
+def mean_balance(sim, system, method, delivered_power=None, foil_thrust=0.0, speed=None):
+    """The mean balance R_calm(u) + R_aw(u) - T_foil = (1 - t) T(u) in the frequency domain, R_aw(u) the mean
+    added resistance of ``method`` in the run's sea at speed u (:func:`added_resistance_table`), T(u) the
+    calm-water B-series thrust at the self-propulsion point: given ``delivered_power`` [W], the speed [m/s]
+    it makes; given ``speed``, the delivered power [W] it takes.  None where the method does not model the
+    system."""
+    from flapfoil.models.operating_point import operating_point, speed_at_delivered_power
+    from flapfoil.models.surge import holtrop_mennen_resistance, mean_added_resistance
+
+    from ..sea import sea_components
+
+    p, d, _, _, _, _ = propulsion_design(sim)
+    speeds, rows, _ = added_resistance_table(sim, system, method)
+    if rows is None:
+        return None
+    amplitudes = sea_components(sim.scenario, sim.length).amplitude
+    r_calm = _cached(sim, "resistance", lambda: holtrop_mennen_resistance(p, d["version"]))
+
+    def resistance(u):
+        return r_calm(u) + mean_added_resistance(amplitudes, speeds, rows, u) - foil_thrust
+
+    resistance.max_speed = r_calm.max_speed
+    sp, t = d["ship_propeller"], d["factors"].thrust_deduction
+    if speed is not None:
+        return operating_point(sp, t, resistance(speed), speed).delivered_power
+    return speed_at_delivered_power(sp, t, resistance, delivered_power)
+
+
+def mean_balance_statistics(sim, columns, bare):
+    """The mean balance of the run and of its bare twin by every added-resistance method, at the run's own
+    mean delivered power (constant power, shaft speed) or its held speed (constant speed), with the run's mean
+    foil thrust: the speed it makes and its loss against calm water, or the brake power it takes.  The
+    surge's own method's value is given without ``_by_method`` (the run is checked against it)."""
+    from flapfoil.models.added_resistance_methods import METHODS
+
+    section = sim.scenario.propulsion
+    if sim.scenario.sea.kind == "calm":
+        return {}
+    _, d, op, _, _, _ = propulsion_design(sim)
+    eta = d["gearbox_efficiency"] * d["shaft_efficiency"]
+    by = {}
+    for twin, system, cols in (("", sim.system, columns), ("_without_foil", sim.system.without_wings(), bare)):
+        if cols is None or "ship_speed" not in cols or not len(cols["ship_speed"]):
+            continue
+        foil = _foil_thrust(sim, cols) if twin == "" else 0.0
+        for method in METHODS:
+            if section.mode == "constant_speed":
+                held = (section.ship_speed_kn or section.design_speed_kn) * KNOT
+                value = mean_balance(sim, system, method, foil_thrust=foil, speed=held)
+                if value is not None:
+                    by.setdefault(f"mean_balance_brake_power{twin}_by_method_kW", {})[method] = value / eta / 1e3
+            else:
+                value = mean_balance(sim, system, method, _mean(cols, "delivered_power"), foil_thrust=foil)
+                if value is not None:
+                    by.setdefault(f"mean_balance_ship_speed{twin}_by_method_kn", {})[method] = value / KNOT
+                    by.setdefault(f"speed_loss{twin}_by_method_kn", {})[method] = (op.ship_speed - value) / KNOT
+    method = surge_method(sim)
+    out = {}
+    for key, values in by.items():
+        out[key] = values
+        if method in values and not key.startswith("speed_loss"):  # the surge's method: the run's check
+            out[key.replace("_by_method", "")] = values[method]
+        if not key.startswith("mean_balance_ship_speed"):
+            out[key.replace("_by_method", "_range")] = [min(values.values()), max(values.values())]
+    if section.mode == "constant_speed":
+        a = by.get("mean_balance_brake_power_by_method_kW", {})
+        b = by.get("mean_balance_brake_power_without_foil_by_method_kW", {})
+        saving = {m: 1.0 - a[m] / b[m] for m in a if m in b}
+        if saving:
+            out["mean_balance_brake_power_saving_by_method_fraction"] = saving
+            out["mean_balance_brake_power_saving_range"] = [min(saving.values()), max(saving.values())]
+    return out
