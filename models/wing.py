@@ -64,6 +64,11 @@ WAGNER_A = (0.021586, 0.108451, 0.257298, 0.111205)
 WAGNER_B = (0.007768, 0.052015, 0.185914, 0.591270)
 
 
+def _check_speed(speed):
+    if not (speed > 0 and math.isfinite(speed)):
+        raise ValueError(f"speed = {speed!r}: the wing needs a forward speed > 0 m/s")
+
+
 @dataclass(frozen=True)
 class WingGeometry:
     """Trapezoidal planform [m, deg] and the pivot as a fraction of the chord from the leading edge."""
@@ -139,6 +144,13 @@ class FlappingWing:
     lift_model: 'linear', 'naca0012_static' or 'naca0012_dynamic_stall' (:mod:`lift_curves`,
     :mod:`dynamic_stall`); unsteady: Wagner lift states and added-mass lift.  The NACA 0012
     section data are taken at ``reynolds``, by default U c_mac / nu.
+
+    ``speed`` is the nominal speed, and the inflow speed until :meth:`set_speed` gives another (the ship's
+    speed through the water, from a surge model): ``speed`` is the current one, ``nominal_speed`` the
+    constructor's.  Chosen at construction and kept at the nominal speed: the Reynolds number of the lift
+    curve (its section data), and whatever places the wing in the earth frame (the Wing FMU's wave probe,
+    whose encounter follows the hull's linear seakeeping at the nominal speed): only the relative inflow
+    follows the current speed.
     """
 
     def __init__(self, geometry=WingGeometry(), x_position=15.0, depth=7.0, speed=5.453111,
@@ -150,20 +162,20 @@ class FlappingWing:
                                     ("dynamic_pressure", dynamic_pressure, DYNAMIC_PRESSURE)):
             if value not in allowed:
                 raise ValueError(f"{key} = {value!r}: expected one of {', '.join(allowed)}")
-        if not (speed > 0 and math.isfinite(speed)):
-            raise ValueError(f"speed = {speed!r}: the wing needs a forward speed > 0 m/s")
+        _check_speed(speed)
         if not (depth > 0):
             raise ValueError(f"depth = {depth!r}: expected the wing below the calm waterline (depth > 0 m)")
         self.geometry = geometry
         self.x_position = float(x_position)
         self.depth = float(depth)
-        self.speed = float(speed)
+        #: the inflow speed U [m/s] (set_speed); nominal_speed: the constructor's
+        self.speed = self.nominal_speed = float(speed)
         self.x_r, self.z_r = (float(v) for v in rotation_centre)
         if reynolds is None:
             if not (kinematic_viscosity > 0):
                 raise ValueError(f"kinematic_viscosity = {kinematic_viscosity!r}: expected > 0 m^2/s")
-            reynolds = self.speed * geometry.mean_aerodynamic_chord / kinematic_viscosity
-        #: Reynolds number of the section data (U c_mac / nu unless given)
+            reynolds = self.nominal_speed * geometry.mean_aerodynamic_chord / kinematic_viscosity
+        #: Reynolds number of the section data (U c_mac / nu at the nominal speed unless given)
         self.reynolds = float(reynolds)
         self.lift_curve = LiftCurve(lift_model, geometry.aspect_ratio, chi, drag=drag, profile_drag=profile_drag,
                                     span_efficiency=(geometry.span_efficiency if span_efficiency is None
@@ -178,19 +190,37 @@ class FlappingWing:
         self.include_thrust_moment = bool(include_thrust_moment)
         self.rho = float(rho)
         self.wagner_state = [0.0] * len(WAGNER_A)  # the lag states [rad], floats
-        semichord = 0.5 * geometry.mean_aerodynamic_chord
-        self._wagner_rates = [b * self.speed / semichord for b in WAGNER_B]
-        self._wagner_gain = list(WAGNER_A)
+        self._wagner_gain, self._wagner_b = list(WAGNER_A), list(WAGNER_B)
         self._wagner_direct = 1.0 - sum(WAGNER_A)  # phi(0): the part of the lift that follows at once
-        self._decay_dt, self._decay = None, None
         # pivot position in semichords aft of mid-chord (Theodorsen's a)
         self._a = (geometry.pivot_fraction - 0.5) / 0.5
-        self._semichord = semichord
-        # Theodorsen's downwash at 3/4 chord adds (1/2 - a) b dalpha/dt / U to the quasi-steady angle
-        self._three_quarter_lever = (0.5 - self._a) * semichord / self.speed
+        self._semichord = 0.5 * geometry.mean_aerodynamic_chord
+        self._speed_constants()
         self._added_mass = math.pi * self.rho / 4.0 * geometry.chord_squared_integral
         self._area, self._mean_chord = geometry.area, geometry.mean_aerodynamic_chord
         self.arm = self.x_position - self.x_r  # x_w - x_r [m]: the wing's lever arm about the rotation centre
+
+    # --- the inflow speed ---------------------------------------------------
+    def set_speed(self, speed):
+        """The inflow speed U [m/s] from now on: the ship's speed through the water.
+
+        Everything that depends on U follows: the inflow angle atan2(v_rel, U), the dynamic pressure, the
+        Wagner states' rates b_i U / (c/2) (their decay over the next step), the three-quarter-chord lever
+        (1/2 - a) (c/2) / U, the dynamic-stall recursion's reduced time step U dt / (c/2), the added-mass lift
+        and the linear gain.  The constants are recomputed only when U changes (a call with the current U is
+        one comparison).  The Reynolds number of the section data and the nominal speed stay (the class's
+        docstring)."""
+        if speed != self.speed:
+            _check_speed(speed)
+            self.speed = float(speed)
+            self._speed_constants()
+
+    def _speed_constants(self):
+        U, semichord = self.speed, self._semichord
+        self._wagner_rates = [b * U / semichord for b in self._wagner_b]
+        self._decay_dt, self._decay = None, None  # the Wagner decays over a step, for the rates above
+        # Theodorsen's downwash at 3/4 chord adds (1/2 - a) b dalpha/dt / U to the quasi-steady angle
+        self._three_quarter_lever = (0.5 - self._a) * semichord / U
 
     # --- kinematics -------------------------------------------------------
     @property
@@ -305,7 +335,7 @@ class FlappingWing:
 
     # --- linearisation (the frequency-domain reference) ---------------------
     def linear_gain(self):
-        """G = 1/2 rho U^2 S_w dC_L/dalpha [N/rad]."""
+        """G = 1/2 rho U^2 S_w dC_L/dalpha [N/rad], at the current speed U (:meth:`set_speed`)."""
         return 0.5 * self.rho * self.speed**2 * self.geometry.area * self.lift_curve.slope
 
 

@@ -106,6 +106,55 @@ def test_wagner_states_reproduce_theodorsen_for_harmonic_heave():
         assert np.angle(measured) == pytest.approx(np.angle(exact), abs=0.02), k
 
 
+def test_set_speed_gives_theodorsen_at_the_new_speed():
+    """A wing built at the paper's speed, then set to 2 m/s: Wagner's rates and the lever follow the new U."""
+    wing = paper_wing(unsteady=True)
+    wing.set_speed(2.0)
+    for k in (0.1, 0.3, 1.0):
+        measured, h0, omega = plunge_lift_phasor(wing, k)
+        exact = theodorsen_plunge_lift(wing, k, h0, omega)
+        assert abs(measured) == pytest.approx(abs(exact), rel=0.02), k
+        assert np.angle(measured) == pytest.approx(np.angle(exact), abs=0.02), k
+
+
+def step_wing(wing, speeds, dt=0.05):
+    """The wing's forces over a harmonic heave and pitch, set_speed(U) before each step (None: not called)."""
+    out = []
+    for i, U in enumerate(speeds):
+        t = (i + 1) * dt
+        k = WingKinematics(0.5 * math.sin(0.8 * t), 0.0, 0.4 * math.cos(0.8 * t), 0.0, 0.35 * math.sin(0.8 * t + 1),
+                           0.28 * math.cos(0.8 * t + 1), 0.0, -0.32 * math.sin(0.8 * t), 0.0,
+                           -0.224 * math.sin(0.8 * t + 1))
+        if U is not None:
+            wing.set_speed(U)
+        wing.advance_unsteady(k, dt)
+        out.append(wing.forces(k))
+    return out
+
+
+def test_set_speed_makes_the_wing_built_at_that_speed_and_back():
+    """Dynamic stall with Wagner lift and added mass (every term with U): a wing built at U1 and set to U2
+    steps bit for bit as the wing built at U2 (the same Reynolds number: the section data stay), and set back
+    to U1 as the wing built at U1; a U that does not change recomputes nothing."""
+    kw = dict(lift_model="naca0012_dynamic_stall", unsteady=True, reynolds=3e6)
+    U1, U2 = 5.0, 6.5
+    moved, at_u2, at_u1 = paper_wing(speed=U1, **kw), paper_wing(speed=U2, **kw), paper_wing(speed=U1, **kw)
+    assert step_wing(moved, [U2] * 200) == step_wing(at_u2, [None] * 200)
+    assert step_wing(moved, [U1] * 200) != step_wing(at_u1, [None] * 200)  # the states remember U2's history
+    fresh_u1 = paper_wing(speed=U1, **kw)
+    moved.set_speed(U1)
+    for name in ("speed", "_wagner_rates", "_three_quarter_lever"):
+        assert getattr(moved, name) == getattr(fresh_u1, name), name
+    assert moved.nominal_speed == U1 and moved.reynolds == fresh_u1.reynolds
+    rates = moved._wagner_rates
+    moved.set_speed(U1)
+    assert moved._wagner_rates is rates  # nothing recomputed
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match="speed = .*: the wing needs a forward speed > 0 m/s"):
+            moved.set_speed(bad)
+    assert moved.speed == U1
+
+
 def test_wagner_coefficients_come_from_the_theodorsen_fit():
     a, b, err = fit_wagner_coefficients()
     np.testing.assert_allclose(a, WAGNER_A, atol=2e-4)
