@@ -113,6 +113,10 @@ def python_slave(fmu, parameters, folder):
     module = (resources / "slavemodule.txt").read_text().strip()
     md = ET.parse(Path(folder) / "modelDescription.xml").getroot()
     class_name = md.find("CoSimulation").get("modelIdentifier")
+    package = module[:-len("_slave")] if module.endswith("_slave") else module
+    # its own resources' modules: not those of an earlier instance in this process (the same content hash, the
+    # same names), whose extraction may be gone with its data files
+    build._forget_modules(package)
     sys.path.insert(0, str(resources))
     try:
         spec = importlib.util.spec_from_file_location(module, resources / f"{module}.py")
@@ -127,7 +131,6 @@ def python_slave(fmu, parameters, folder):
         slave.exit_initialization_mode()
     finally:
         sys.path.remove(str(resources))
-    package = module[:-len("_slave")] if module.endswith("_slave") else module
     if slave.error:
         build._forget_modules(package)
         raise NativeExportError(f"{class_name}.fmu (native): {slave.error}")
@@ -197,9 +200,10 @@ def wing_tables(slave, step):
     del step
     w = slave._wing
     curve = w.lift_curve
-    scalars = {"speed": w.speed, "arm": w.arm, "z_r": w.z_r, "z_mean": w.z_mean, "rho": w.rho, "area": w._area,
-               "mean_chord": w._mean_chord, "semichord": w._semichord, "theodorsen_a": w._a,
-               "three_quarter_lever": w._three_quarter_lever, "added_mass": w._added_mass,
+    # the nominal speed: the C computes what follows the current one (ship_speed) as set_speed does
+    scalars = {"speed": w.nominal_speed, "arm": w.arm, "z_r": w.z_r, "z_mean": w.z_mean, "rho": w.rho,
+               "area": w._area, "mean_chord": w._mean_chord, "semichord": w._semichord, "theodorsen_a": w._a,
+               "added_mass": w._added_mass,
                "wagner_direct": w._wagner_direct, "pivot_fraction": w.geometry.pivot_fraction,
                "relative_inflow": float(w._relative_inflow), "lift_normal_to_chord": float(w._lift_normal_to_chord),
                "inflow_pressure": float(w._inflow_pressure), "unsteady": float(w.unsteady),
@@ -209,7 +213,7 @@ def wing_tables(slave, step):
                "profile_drag": curve.profile_drag, "induced_drag_factor": curve.induced_drag_factor,
                "aspect_ratio": curve.aspect_ratio, "stall_angle": curve.stall_angle}
     out = {k: _matrix(float(v)) for k, v in scalars.items()}
-    out["wagner_rates"] = _column(w._wagner_rates)
+    out["wagner_b"] = _column(w._wagner_b)
     out["wagner_gain"] = _column(w._wagner_gain)
     ds = w.dynamic_stall
     if ds is not None:  # models/dynamic_stall.py's constants and the tables it inverted from the section data

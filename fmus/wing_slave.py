@@ -74,6 +74,10 @@ class Wing(fmu_support.FoilSlaveSupport, Fmi2Slave):
         d("theta", "input", "wing self-pitch relative to the hull, nose up +", "rad", 0.0)
         for name, text, unit in OUTPUTS:
             d(name, "output", text, unit, 0.0)
+        # declared last, so that the other variables keep their value references; an input every master can
+        # leave unset, as the controller's measured_speed: 0 (its start value) means no surge unit is connected
+        d("ship_speed", "input", "ship speed through the water; when > 0 it replaces the parameter speed in the "
+          "wing's inflow", "m/s", 0.0)
         self._wing = None
         self._theta_prev = 0.0
         self._theta_rate_prev = 0.0
@@ -98,12 +102,23 @@ class Wing(fmu_support.FoilSlaveSupport, Fmi2Slave):
                                        self.water_density, float(self.reynolds) or None,
                                        self.kinematic_viscosity, profile_drag=self.profile_drag,
                                        span_efficiency=(self.span_efficiency or None), **options)
-        self._probe = self.sea_components(waves).probe(self._wing.x_position, -self._wing.depth, self._wing.speed)
+        # the wing's place in the earth frame follows the hull's linear seakeeping, at the nominal speed: the
+        # probe's encounter stays there whatever ship_speed says (only the relative inflow follows it)
+        self._probe = self.sea_components(waves).probe(self._wing.x_position, -self._wing.depth,
+                                                       self._wing.nominal_speed)
         self._start_theta_history()
-        self.watch_inputs({**fmu_support.hull_motion_limits(self._wing.depth), "theta": fmu_support.THETA})
+        self.watch_inputs({**fmu_support.hull_motion_limits(self._wing.depth), "theta": fmu_support.THETA,
+                           "ship_speed": fmu_support.SPEED_LOG})
         self._evaluate(0.0, 0.0)
 
     def _evaluate(self, t, dt):
+        speed = self.ship_speed
+        if speed <= 0:  # 0: no surge unit connected, the parameter; a non-finite value never gets here
+            if speed < 0:
+                raise ValueError(f"ship_speed = {speed!r} m/s: expected a speed through the water > 0 m/s (0: not "
+                                 "connected, the parameter speed is used)")
+            speed = self.speed
+        self._wing.set_speed(speed)
         v_inc = self._probe.vertical_velocity(t, dt)
         theta_rate, theta_acc = self._theta_derivatives(dt)
         k = wing.WingKinematics(self.heave, self.pitch, self.heave_velocity, self.pitch_velocity, self.theta,

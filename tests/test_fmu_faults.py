@@ -96,7 +96,7 @@ def failed(call):
 NOMINAL = {"heave": 0.3, "pitch": 0.02, "roll": 0.05, "sway": 0.2, "yaw": 0.01, "theta": 0.1, "heave_velocity": 0.4,
            "pitch_velocity": 0.01, "roll_velocity": 0.02, "sway_velocity": 0.3, "yaw_velocity": 0.005,
            "heave_acceleration": 0.2, "pitch_acceleration": 0.003, "roll_acceleration": 0.01,
-           "sway_acceleration": 0.1, "yaw_acceleration": 0.001, "measured_speed": 5.4,
+           "sway_acceleration": 0.1, "yaw_acceleration": 0.001, "measured_speed": 5.4, "ship_speed": 5.4,
            "external_heave_force": 2e4, "external_pitch_moment": 3e5, "external_sway_force": 1e4,
            "external_roll_moment": 5e4, "external_yaw_moment": 1e5}
 #: parameters that make every input matter (the hull's lateral inputs, the wing's added-mass terms)

@@ -3,6 +3,7 @@ pythonfmu FMUs in flapfoil's master over 600 s, in fmpy, in a C host that loads 
 Windows host, in libcosim; their binaries need the C library only; faults, FMU states and instances as the
 pythonfmu FMUs'; no leak (valgrind)."""
 
+import math
 import os
 import shutil
 import subprocess
@@ -18,7 +19,7 @@ import fmu_helpers
 
 from flapfoil.fmus import build, native_build
 from flapfoil.orchestrator.export import export_osp, system_of
-from flapfoil.orchestrator.master import CoSimulation
+from flapfoil.orchestrator.master import CoSimulation, _forget_stale_embedded_modules
 from flapfoil.orchestrator.native import swapped_fmus
 from flapfoil.orchestrator.scenario import check_against_hull, load_scenario
 
@@ -200,10 +201,24 @@ def test_faults_as_the_pythonfmu_fmus(paper_fmus):
     wing.set(heave=100.0)  # beyond twice the depth: a warning, the step is taken
     assert wing.step(0.1)
     assert any(s == 1 and "input heave = 100" in m for s, m in seen)
+    wing.set(heave=0.1, ship_speed=40.0)  # beyond a ship's speed: a warning, the step is taken
+    assert wing.step(0.15)
+    assert any(s == 1 and "input ship_speed = 40.0 m/s is beyond +/-30" in m for s, m in seen)
     wing.slave.terminate()
-    assert not wing.step(0.15)
+    assert not wing.step(0.2)
     assert "fmi2Terminate was called" in seen[-1][1]
     wing.slave.freeInstance()
+    # a ship going astern: the wing stops with the input's name, value and what it expects, as the pythonfmu one
+    unit = Unit(fmus["wing"])
+    seen = unit.messages
+    unit.start(**params)
+    unit.set(ship_speed=-2.0)
+    assert not unit.step(0.0)
+    assert ("fmi2DoStep at t = 0 s: ship_speed = -2.0 m/s: expected a speed through the water > 0 m/s"
+            in seen[-1][1]), seen[-1][1]
+    assert not unit.step(0.05)
+    assert "the unit stopped after an error" in seen[-1][1]
+    unit.close()
     # a bad parameter (its range), and one the tables were not computed for
     for bad, expected in (({"chi": -1.0}, "chi = -1.0: expected >= 0"),
                           ({"significant_wave_height": 3.0}, "significant_wave_height = 3.0 m: this native FMU's "
@@ -221,6 +236,69 @@ def test_faults_as_the_pythonfmu_fmus(paper_fmus):
     assert not hull.step(0.0, 0.1)
     assert "step size 0.10000000000000001 s" in seen[-1][1] and "0.050000000000000003" in seen[-1][1]
     hull.close()
+
+
+#: the Wing alone with its ship_speed input connected and varying (a surge unit's output): the wing's settings
+SHIP_SPEED_VARIANTS = {
+    "linear lift": [],
+    "NACA 0012 static, Wagner and added mass": ["wing.lift_model=naca0012_static", "wing.unsteady=true"],
+    "Leishman-Beddoes dynamic stall, Wagner and added mass": ["wing.lift_model=naca0012_dynamic_stall",
+                                                              "wing.unsteady=true"],
+}
+
+
+def drive_wing(fmu, params, ship_speed, steps=12000, dt=0.05):
+    """Every output of the Wing FMU alone over ``steps``: a harmonic hull motion and self-pitch (period 10.5 s)
+    in the scenario's sea, ship_speed(t) set before each step (None: never set)."""
+    # a pythonfmu FMU run before in this process (the same embedded package) was extracted into a folder gone
+    # with its close: import from this extraction, as flapfoil's master does before it instantiates
+    _forget_stale_embedded_modules()
+    unit = Unit(fmu)
+    unit.start(**params)
+    outputs = [v.name for v in unit.md.modelVariables if v.causality == "output"]
+    w = 0.6
+    rows = []
+    for k in range(steps):
+        t = (k + 1) * dt  # the inputs at the step's end (the master's Gauss-Seidel order)
+        s, c = math.sin(w * t), math.cos(w * t)
+        s1, c1 = math.sin(w * t + 1.0), math.cos(w * t + 1.0)
+        values = dict(heave=1.5 * s, heave_velocity=1.5 * w * c, heave_acceleration=-1.5 * w * w * s,
+                      pitch=0.05 * s1, pitch_velocity=0.05 * w * c1, pitch_acceleration=-0.05 * w * w * s1,
+                      theta=0.25 * math.sin(w * t + 0.5))
+        if ship_speed is not None:
+            values["ship_speed"] = ship_speed(t)
+        unit.set(**values)
+        assert unit.step(k * dt, dt), unit.messages[-1:]
+        rows.append(unit.get(*outputs))
+    unit.close()
+    return dict(zip(outputs, np.array(rows).T))
+
+
+@pytest.mark.parametrize("variant", list(SHIP_SPEED_VARIANTS))
+def test_the_native_wing_equals_the_pythonfmu_wing_with_ship_speed_varying(variant, tmp_path):
+    """ship_speed a slow sinusoid, 20 % about the nominal speed (period 300 s): every output of the native
+    Wing agrees with the pythonfmu Wing's to AGREEMENT of its largest value over 600 s."""
+    scenario = load_scenario(PAPER, SHIP_SPEED_VARIANTS[variant])
+    units, _, step = system_of(scenario)
+    _, fmu, params, _ = units["wing"]
+    native = native_build.build_native_fmu(fmu, params, step, tmp_path / "native", ("linux64",))
+    nominal = params["speed"]
+
+    def ship_speed(t):
+        return nominal * (1.0 + 0.2 * math.sin(2 * math.pi * t / 300.0))
+
+    reference = drive_wing(fmu, params, ship_speed)
+    ours = drive_wing(native, params, ship_speed)
+    worst = {name: float(np.max(np.abs(ours[name] - a)) / (np.max(np.abs(a)) or 1.0))
+             for name, a in reference.items()}
+    assert max(worst.values()) <= AGREEMENT, {k: v for k, v in worst.items() if v > AGREEMENT}
+    # the input is used: the wing's loads differ from the run at the nominal speed by far more than that
+    fixed = drive_wing(fmu, params, None, steps=2000)
+    for name in ("lift", "thrust", "inflow_angle", "pivot_torque"):
+        a, b = reference[name][:2000], fixed[name]
+        assert np.max(np.abs(a - b)) > 1e-3 * np.max(np.abs(b)), name
+    if "stall" in variant:  # the stall model is exercised
+        assert 0.0 < np.mean(reference["stalled"]) < 0.9
 
 
 def test_fmu_states_repeat_a_run_and_instances_are_independent(paper_fmus):

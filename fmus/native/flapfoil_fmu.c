@@ -148,6 +148,8 @@ static const char *repr(double x, char *out, size_t size)
     return out;
 }
 
+const char *ff_repr(double x, char *out, size_t size) { return repr(x, out, size); }
+
 static void stop(Instance *self, const char *message)
 {
     if (!self->status.error[0]) snprintf(self->status.error, sizeof self->status.error, "%s", message);

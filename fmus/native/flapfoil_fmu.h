@@ -59,6 +59,8 @@ double ff_real(Instance *, int index);
 void ff_set_real(Instance *, int index, double value);
 int ff_integer(Instance *, int index);
 void ff_log(Instance *, int status, const char *format, ...);
+/* x as Python's repr writes it (the pythonfmu FMUs' messages), into out */
+const char *ff_repr(double x, char *out, size_t size);
 
 /* Ramped wave sums s_j(t) = r(t) Re sum_i c_ij exp(i w_e,i t) at t = k h, a block of steps at a time from the
    exact phasors exp(i w_e t_b) at each block's start: the algorithm of models/waves.py WaveSumsOnSteps (the

@@ -21,8 +21,9 @@ static const char *const OUTPUTS[] = {"heave_force", "pitch_moment", "thrust", "
                                       "stalled"};
 #define N_OUT 16
 static const char *const INPUTS[] = {"heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration",
-                                     "pitch_acceleration", "theta"};
-enum { HEAVE, PITCH, HEAVE_VELOCITY, PITCH_VELOCITY, HEAVE_ACCELERATION, PITCH_ACCELERATION, THETA };
+                                     "pitch_acceleration", "theta", "ship_speed"};
+enum { HEAVE, PITCH, HEAVE_VELOCITY, PITCH_VELOCITY, HEAVE_ACCELERATION, PITCH_ACCELERATION, THETA, SHIP_SPEED,
+       N_IN };
 
 typedef struct {
     double wagner[WAGNER], theta_prev, theta_rate_prev, time, grid_step;
@@ -38,9 +39,11 @@ typedef struct {
 } DynamicStall;
 
 typedef struct {
-    /* FlappingWing's constants */
-    double speed, arm, z_r, z_mean, rho, area, mean_chord, semichord, a, three_quarter_lever, added_mass;
-    double wagner_rates[WAGNER], wagner_gain[WAGNER], wagner_direct, pivot_fraction;
+    /* FlappingWing's constants; speed and what follows it (set_speed): three_quarter_lever, wagner_rates, the
+       decays; nominal_speed the exported speed parameter */
+    double speed, nominal_speed, arm, z_r, z_mean, rho, area, mean_chord, semichord, a, three_quarter_lever,
+        added_mass;
+    double wagner_b[WAGNER], wagner_rates[WAGNER], wagner_gain[WAGNER], wagner_direct, pivot_fraction;
     int relative_inflow, lift_normal_to_chord, inflow_pressure, unsteady, include_thrust_moment;
     /* LiftCurve's */
     int model, parametric;
@@ -50,7 +53,7 @@ typedef struct {
     double decay_dt, decay[WAGNER];
     DynamicStall lb;
     WaveSums sums; /* columns: vertical velocity, elevation */
-    int input[7], output[N_OUT];
+    int input[N_IN], output[N_OUT];
     Dynamic dynamic;
 } Wing;
 
@@ -219,6 +222,30 @@ static void lb_coefficients(const DynamicStall *lb, const Dynamic *d, double alp
     *stalled = d->tau_v > 0.0 || fabs(d->alpha_f) > lb->stall_angle;
 }
 
+/* FlappingWing.set_speed (the caller has checked that U is finite and > 0) and _speed_constants */
+static void set_speed(Wing *w, double U)
+{
+    if (U == w->speed) return;
+    w->speed = U;
+    for (int i = 0; i < WAGNER; ++i) w->wagner_rates[i] = w->wagner_b[i] * U / w->semichord;
+    w->decay_dt = NAN;
+    w->three_quarter_lever = (0.5 - w->a) * w->semichord / U;
+}
+
+/* Wing._evaluate (fmus/wing_slave.py): the ship_speed input when > 0, the speed parameter when 0 */
+static int speed_input(Instance *self, const Wing *w, double *U, char *err, size_t size)
+{
+    double value = ff_real(self, w->input[SHIP_SPEED]);
+    if (value < 0) {
+        char text[40];
+        snprintf(err, size, "ship_speed = %s m/s: expected a speed through the water > 0 m/s (0: not connected, "
+                 "the parameter speed is used)", ff_repr(value, text, sizeof text));
+        return -1;
+    }
+    *U = value > 0 ? value : w->nominal_speed;
+    return 0;
+}
+
 /* FlappingWing.advance_unsteady */
 static void advance(Wing *w, const Kinematics *k, double dt)
 {
@@ -325,6 +352,9 @@ static double probe(Wing *w, int column, double t, double step)
 static int evaluate(Instance *self, Wing *w, double t, double dt, char *err, size_t size)
 {
     Kinematics k;
+    double U;
+    if (speed_input(self, w, &U, err, size) != 0) return -1;
+    set_speed(w, U);
     double v_inc = probe(w, 0, t, dt);
     double theta = ff_real(self, w->input[THETA]);
     double theta_rate = dt > 0 ? (theta - w->dynamic.theta_prev) / dt : 0.0;
@@ -373,7 +403,7 @@ static int initialise(Instance *self, char *err, size_t size)
     if (!w) { snprintf(err, size, "out of memory"); return -1; }
     ff_set_unit_data(self, w);
     err[0] = 0;
-    SCALAR(speed, "speed");
+    SCALAR(nominal_speed, "speed");
     SCALAR(arm, "arm");
     SCALAR(z_r, "z_r");
     SCALAR(z_mean, "z_mean");
@@ -382,7 +412,6 @@ static int initialise(Instance *self, char *err, size_t size)
     SCALAR(mean_chord, "mean_chord");
     SCALAR(semichord, "semichord");
     SCALAR(a, "theodorsen_a");
-    SCALAR(three_quarter_lever, "three_quarter_lever");
     SCALAR(added_mass, "added_mass");
     SCALAR(wagner_direct, "wagner_direct");
     SCALAR(pivot_fraction, "pivot_fraction");
@@ -400,11 +429,12 @@ static int initialise(Instance *self, char *err, size_t size)
     SCALAR(aspect_ratio, "aspect_ratio");
     SCALAR(stall_angle, "stall_angle");
     if (err[0]) return -1;
-    const Table *t = ff_table(self, "wagner_rates", WAGNER, 1, err, size);
+    const Table *b = ff_table(self, "wagner_b", WAGNER, 1, err, size);
     const Table *g = ff_table(self, "wagner_gain", WAGNER, 1, err, size);
-    if (!t || !g) return -1;
-    memcpy(w->wagner_rates, t->values, sizeof w->wagner_rates);
+    if (!b || !g) return -1;
+    memcpy(w->wagner_b, b->values, sizeof w->wagner_b);
     memcpy(w->wagner_gain, g->values, sizeof w->wagner_gain);
+    w->speed = NAN; /* the first evaluate sets it and what follows it */
     if (w->model == 2) {
         DynamicStall *lb = &w->lb;
         static const char *const NAMES[10] = {"lb_T_P", "lb_T_f", "lb_T_v", "lb_T_vl", "lb_K0", "lb_K1", "lb_K2",
@@ -446,7 +476,7 @@ static int initialise(Instance *self, char *err, size_t size)
     double ramp = ff_scalar(self, "ramp_duration", err, size);
     if (!re || !im || err[0]) return -1;
     if (ff_wave_sums_init(&w->sums, omega_e, re, im, ramp) != 0) { snprintf(err, size, "out of memory"); return -1; }
-    for (int i = 0; i < 7; ++i) w->input[i] = ff_variable(self, INPUTS[i]);
+    for (int i = 0; i < N_IN; ++i) w->input[i] = ff_variable(self, INPUTS[i]);
     for (int i = 0; i < N_OUT; ++i) w->output[i] = ff_variable(self, OUTPUTS[i]);
     w->decay_dt = NAN;
     ff_set_dynamic_state(self, &w->dynamic, sizeof w->dynamic);

@@ -89,8 +89,9 @@ class Wing(UnitKind):
     name = "wing"
     section_key, section = "wing", WingSection
     fmu_spec = UNITS["wing"]
+    # ship_speed: a surge unit's speed through the water (unconnected: the parameter speed)
     inputs = ("heave", "pitch", "heave_velocity", "pitch_velocity", "heave_acceleration", "pitch_acceleration",
-              "theta")
+              "theta", "ship_speed")
     outputs = RECORDED
     recorded = RECORDED
     foil = True
@@ -103,6 +104,7 @@ class Wing(UnitKind):
         ("Force", "thrust", ["thrust"]),
         ("AngularDisplacement", "self_pitch", ["theta"]),
         ("AngularDisplacement", "angle_of_attack", ["angle_of_attack"]),
+        ("LinearVelocity", "ship_speed_in", ["ship_speed"]),
     )
 
     def parameters(self, unit, sim, system, interface, connections):
