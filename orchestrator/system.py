@@ -281,8 +281,11 @@ def with_propulsion(scenario, system: System) -> System:
     for text in PROPULSION_CONNECTIONS:
         system.connections.append(Connection(*parse_connection(text, system.source)))
     for name, unit in list(system.units.items()):
+        # the ship's speed, not the nominal constant: the foil's inflow, the pitch law's speed
         if kinds.role_of(unit).foil:
             system.connections.append(Connection(name, "thrust", "surge", "foil_thrust"))
-        if unit.kind == "controller":  # the pitch law's speed: the ship's, not the nominal constant
+            if "ship_speed" in kinds.kind_of(unit).inputs:
+                system.connections.append(Connection("surge", "ship_speed", name, "ship_speed"))
+        if unit.kind == "controller":
             system.connections.append(Connection("surge", "ship_speed", name, "measured_speed"))
     return system
