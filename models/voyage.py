@@ -457,11 +457,16 @@ def scatter_sea_states(basin="NorthAtlantic", data_dir=None):
 
 
 def synthetic_route(n_legs=40, leg_hours=6.0, course_deg=270.0, wave_from_relative_deg=0.0, speed_kn=10.6,
-                    basin="NorthAtlantic", seed=1):
+                    basin="NorthAtlantic", seed=1, max_hs=None, start=None):
     """A synthetic route (not a real voyage): ``n_legs`` legs of ``leg_hours`` at a fixed course, each leg a sea
     state of Bales' table, as many legs of each as its occurrence gives (largest remainder), in an order shuffled
-    by ``seed``; waves from ``wave_from_relative_deg`` off the bow (0: head seas).  Rows for :func:`write_route_csv`."""
-    states = scatter_sea_states(basin)
+    by ``seed``; waves from ``wave_from_relative_deg`` off the bow (0: head seas).  ``max_hs``: only the sea
+    states of mean Hs up to it, their occurrences renormalised (the moderate part of the year);
+    ``start`` (latitude, longitude): positions along the course's rhumb line, leg after leg.  Rows for
+    :func:`write_route_csv`."""
+    states = [s for s in scatter_sea_states(basin) if max_hs is None or s["hs"] <= max_hs]
+    if not states:
+        raise ValueError(f"max_hs = {max_hs!r} m: expected at least the calmest sea state of Bales' table")
     p = np.array([s["probability"] for s in states])
     share = p / p.sum() * n_legs
     counts = np.floor(share).astype(int)
@@ -471,10 +476,18 @@ def synthetic_route(n_legs=40, leg_hours=6.0, course_deg=270.0, wave_from_relati
     np.random.default_rng(seed).shuffle(order)
     mwd = (course_deg + wave_from_relative_deg) % 360.0
     distance_nm = speed_kn * leg_hours
-    return [{"leg": k, "sea_state": states[i]["sea_state"], "duration_h": leg_hours, "swh": states[i]["hs"],
+    rows = [{"leg": k, "sea_state": states[i]["sea_state"], "duration_h": leg_hours, "swh": states[i]["hs"],
              "pp1d": states[i]["tp"],
              "mwd": mwd, "course_deg": course_deg, "distance_nm": distance_nm, "speed_kn": speed_kn}
             for k, i in enumerate(order)]
+    if start is not None:  # along the rhumb line: dlat = d cos(chi), dlon = d sin(chi) / cos(lat)
+        lat, lon = start
+        step = distance_nm * NAUTICAL_MILE_M / EARTH_RADIUS_M
+        for row in rows:
+            row["latitude"], row["longitude"] = round(lat, 6), round(lon, 6)
+            lat += math.degrees(step * math.cos(math.radians(course_deg)))
+            lon += math.degrees(step * math.sin(math.radians(course_deg)) / math.cos(math.radians(lat)))
+    return rows
 
 
 def write_route_csv(rows, path, note):
@@ -499,12 +512,18 @@ def main(argv=None):
     ap.add_argument("--leg-hours", type=float, default=6.0)
     ap.add_argument("--speed-kn", type=float, default=10.6)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--max-hs", type=float, default=None, help="only the sea states of mean Hs up to this [m]")
+    ap.add_argument("--start", default=None, metavar="LAT,LON", help="positions from this start along the course")
     a = ap.parse_args(argv)
-    rows = synthetic_route(a.legs, a.leg_hours, speed_kn=a.speed_kn, seed=a.seed)
+    start = tuple(float(v) for v in a.start.split(",")) if a.start else None
+    rows = synthetic_route(a.legs, a.leg_hours, speed_kn=a.speed_kn, seed=a.seed, max_hs=a.max_hs, start=start)
+    extra = (f" --max-hs {a.max_hs:g}" if a.max_hs is not None else "") + (f" --start {a.start}" if a.start else "")
     write_route_csv(rows, a.out, "SYNTHETIC route, not a real voyage: legs drawn in proportion to the occurrences of "
                     "Bales (1983)'s North Atlantic sea states\n(models/data/published/sea_state_bales1983.csv: Hs mean, "
                     f"Tp most probable), head seas, course 270 deg; python -m flapfoil.models.voyage {a.out} "
-                    f"--legs {a.legs} --leg-hours {a.leg_hours:g} --speed-kn {a.speed_kn:g} --seed {a.seed}")
+                    f"--legs {a.legs} --leg-hours {a.leg_hours:g} --speed-kn {a.speed_kn:g} --seed {a.seed}{extra}"
+                    + ("\npositions along the course's rhumb line for the map only: course_deg and distance_nm are "
+                       "given" if start else ""))
     legs = read_route_csv(a.out)
     groups = group_legs(legs)
     hours = sum(leg.duration_s for leg in legs) / 3600

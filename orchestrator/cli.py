@@ -413,6 +413,20 @@ def cmd_sweep(args):
     return 0 if not any(s.get("status") == "failed" for s in summaries) else 1
 
 
+def cmd_voyage(args):
+    from .voyage import run_voyage, voyage_lines
+
+    result, executed, interrupted, out = run_voyage(args.voyage, workers=args.workers, scheduler=args.scheduler,
+                                               progress=not args.quiet, out_dir=args.out,
+                                               retry_failed=args.retry_failed)
+    if interrupted:
+        print(f"voyage interrupted: the finished cases are kept in {out}/cases ({executed} were to run); run the "
+              "same command again to resume")
+        return EXIT_INTERRUPTED
+    _print(voyage_lines(result, executed, out))
+    return 0
+
+
 def cmd_export(args):
     from .console import fmpy_prefix_warning, osp_export_line, ssp_export_line
     from .export import export_osp, export_ssp
@@ -619,6 +633,17 @@ def build_parser():
                     help="run again the cases that failed before (default); --no-retry-failed keeps their failure")
     sw.add_argument("--quiet", action="store_true")
     sw.set_defaults(func=cmd_sweep)
+
+    vy = sub.add_parser("voyage", help="a route's legs as cases on Dask: fuel, CO2 and time with and without the "
+                        "foils (voyage.json, a NetCDF per leg, plots; docs/voyage.md)")
+    vy.add_argument("voyage", help="voyage YAML file")
+    vy.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
+    vy.add_argument("--scheduler", default=None, help="address of an existing dask.distributed scheduler")
+    vy.add_argument("--out", default=None, help="output folder (default: the voyage file's output)")
+    vy.add_argument("--retry-failed", action=argparse.BooleanOptionalAction, default=True,
+                    help="run again the cases that failed before (default)")
+    vy.add_argument("--quiet", action="store_true")
+    vy.set_defaults(func=cmd_voyage)
 
     from .bench import command as controller_bench
 

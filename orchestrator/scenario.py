@@ -24,6 +24,7 @@ from pydantic import BaseModel, Field, ValidationError, create_model, field_vali
 from flapfoil.models.constants import KNOT
 
 from . import kinds
+from .fuel_summary import FuelSection
 from .sections import ScenarioError
 from .sections import Section as _Section
 
@@ -403,6 +404,8 @@ class _ScenarioMethods(_Section):
         for key in ("file", "folder"):  # no ship file: the digests of the scenarios written before it as they were
             if content["ship"].get(key) is None:
                 content["ship"].pop(key, None)
+        if content.get("fuel") == FuelSection().model_dump(mode="json"):  # the default fuel: digests as before it
+            content.pop("fuel")
         used = {kind.section_key for _, kind, _ in unit_sections(self)}
         for key, (model, _) in KIND_SECTIONS.items():
             if key not in used and content.get(key) == model().model_dump(mode="json"):
@@ -423,6 +426,7 @@ Scenario = create_model(
     name=(str, "scenario"), description=(str, ""),
     ship=(Ship, Field(default_factory=Ship)), sea=(Sea, Field(default_factory=Sea)),
     **{key: (model, Field(default_factory=model)) for key, (model, _) in KIND_SECTIONS.items()},
+    fuel=(FuelSection, Field(default_factory=FuelSection)),
     simulation=(Simulation, Field(default_factory=Simulation)),
     seakeeping=(Seakeeping, Field(default_factory=Seakeeping)), output=(Output, Field(default_factory=Output)),
     system=(Optional[SystemSection], Field(default=None, description="units and connections; without it the "

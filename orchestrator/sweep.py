@@ -153,12 +153,14 @@ class Sweep:
     def cases(self):
         keys = list(self.axes)
         combos = zip(*self.axes.values()) if self.mode == "zip" else itertools.product(*self.axes.values())
-        out = []
-        for combo in combos:
-            values = dict(zip(keys, combo))
-            digest = hashlib.sha256(json.dumps(values, sort_keys=True).encode()).hexdigest()[:10]
-            out.append({"id": digest, "values": values, "sets": self._sets(values), "base": str(self.base)})
-        return out
+        return [make_case(self.base, dict(zip(keys, combo)), self._sets(dict(zip(keys, combo)))) for combo in combos]
+
+
+def make_case(base, values, sets):
+    """A case of the base scenario ``base`` with the ``--set`` items ``sets``: its id is a hash of its
+    ``values`` (what varies between cases), so that a run of the same cases resumes."""
+    digest = hashlib.sha256(json.dumps(values, sort_keys=True).encode()).hexdigest()[:10]
+    return {"id": digest, "values": values, "sets": list(sets), "base": str(base)}
 
 
 def case_digest(case):
@@ -393,9 +395,20 @@ def run_sweep(path, workers=None, scheduler=None, progress=True, out_dir=None, o
     """
     sweep = Sweep(path, overrides)
     out = Path(out_dir) if out_dir else sweep.output
-    cases_dir = out / "cases"
+    ordered, executed, interrupted = run_cases(sweep.cases(), out / "cases", workers, scheduler, progress,
+                                               retry_failed)
+    dataset = collect(sweep, ordered)
+    write_sweep(out, dataset, ordered, sweep)
+    if interrupted:
+        raise SweepInterrupted(dataset, ordered, executed)
+    return dataset, ordered, executed
+
+
+def run_cases(cases, cases_dir, workers=None, scheduler=None, progress=True, retry_failed=True, label="sweep"):
+    """Run the cases (:func:`make_case`) not yet done in ``cases_dir`` on Dask; returns (their summaries in
+    the cases' order, the number executed, whether Ctrl-C stopped it).  What a sweep and a voyage share."""
+    cases_dir = Path(cases_dir)
     cases_dir.mkdir(parents=True, exist_ok=True)
-    cases = sweep.cases()
     summaries = {}
     todo = []
     for c in cases:
@@ -408,14 +421,9 @@ def run_sweep(path, workers=None, scheduler=None, progress=True, out_dir=None, o
     if todo:
         if not scheduler:  # the local workers share this machine's FMU cache; a cluster's build their own
             _prebuild_fmus(todo)
-        results, interrupted = _execute(todo, cases_dir, workers, scheduler, progress)
+        results, interrupted = _execute(todo, cases_dir, workers, scheduler, progress, label)
         summaries.update(results)
-    ordered = [summaries[c["id"]] for c in cases]
-    dataset = collect(sweep, ordered)
-    write_sweep(out, dataset, ordered, sweep)
-    if interrupted:
-        raise SweepInterrupted(dataset, ordered, len(todo))
-    return dataset, ordered, len(todo)
+    return [summaries[c["id"]] for c in cases], len(todo), interrupted
 
 
 def _prebuild_fmus(cases):
@@ -445,7 +453,7 @@ def _prebuild_fmus(cases):
                 pass  # likewise: a unit whose FMU does not build is that case's error, reported with it
 
 
-def _execute(todo, cases_dir, workers, scheduler, progress):
+def _execute(todo, cases_dir, workers, scheduler, progress, label="sweep"):
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -477,7 +485,7 @@ def _execute(todo, cases_dir, workers, scheduler, progress):
             signal.signal(signal.SIGINT, previous)
         client = Client(cluster)
     interrupted = False
-    bar = _case_progress(len(todo), progress)
+    bar = _case_progress(len(todo), progress, label)
     try:
         check_worker_versions(client)
         if plugin is not None:
@@ -549,10 +557,10 @@ def _mark_interrupted(results, cases_dir):
             atomic_write(folder / "summary.json", lambda p: p.write_text(json.dumps(summary, indent=2) + "\n"))
 
 
-def _case_progress(total, enabled):
+def _case_progress(total, enabled, label="sweep"):
     from flapfoil.progress import progress_bar
 
-    return progress_bar(total, "sweep", "cases") if enabled else None
+    return progress_bar(total, label, "cases") if enabled else None
 
 
 def _coord_name(key):

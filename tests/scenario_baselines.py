@@ -40,7 +40,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 BASELINES = ROOT / "tests" / "data" / "scenario_baselines.json"
-SHIPPED = sorted(p.stem for p in SCENARIOS.glob("*.yaml") if not p.name.startswith(("sweep", "two_foils")))
+SHIPPED = sorted(p.stem for p in SCENARIOS.glob("*.yaml") if not p.name.startswith(("sweep", "two_foils", "example_voyage")))
 ALGORITHMS = {"gs": "gauss-seidel", "jacobi": "jacobi"}
 SAMPLES = 21
 #: the largest difference / scale measured between this machine's default path and its other kernel paths

@@ -234,7 +234,7 @@ def test_a_scenario_that_names_no_lift_model_runs_the_naca0012_section_with_dyna
     scenarios = Path(__file__).resolve().parents[1] / "scenarios"
     own = {"paper_ss5_10p6kn_stall": "naca0012_static", "state_feedback": "naca0012_static",
            "paper_ss5_10p6kn_dynamic_stall": "naca0012_dynamic_stall"}
-    shipped = sorted(p for p in scenarios.glob("*.yaml") if not p.name.startswith("sweep"))
+    shipped = sorted(p for p in scenarios.glob("*.yaml") if not p.name.startswith(("sweep", "example_voyage")))
     assert len(shipped) >= 15
     for path in shipped:
         scenario = load_scenario(path)

@@ -285,6 +285,10 @@ class MachineryKind(_Propulsion):
         out = {}
         _with_twin(out, "mean_brake_power", "kW", columns, bare, "brake_power", 1e-3)
         _with_twin(out, "mean_fuel_index", "fraction", columns, bare, "fuel_index", 1.0)
+        from ..fuel_summary import fuel_statistics  # the fuel and CO2 keys (docs/voyage.md)
+
+        out.update(fuel_statistics(sim.scenario.fuel, self.section_of(unit, sim.scenario),
+                                   propulsion_design(sim)[1]["mcr_power_W"], columns, bare))
         return out
 
 
