@@ -44,10 +44,10 @@ class FuelSection(Section):
 
     @model_validator(mode="after")
     def _curve_and_fuel_exist(self):
-        self.curve()
         from flapfoil.models.fuel import fuel_type
 
         fuel_type(self.fuel)
+        self.curve()
         return self
 
     def curve(self):

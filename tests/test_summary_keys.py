@@ -23,7 +23,8 @@ from flapfoil.orchestrator.balance import BALANCE_KEYS, COHERENCE_KEYS, RUN_CRIT
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
-SHIPPED = sorted(p.stem for p in SCENARIOS.glob("*.yaml") if not p.name.startswith(("sweep", "example_voyage")))  # not scenarios
+#: the shipped scenarios (sweep and voyage files are not scenarios)
+SHIPPED = sorted(p.stem for p in SCENARIOS.glob("*.yaml") if not p.name.startswith(("sweep", "example_voyage")))
 PAPER = "paper_ss5_10p6kn"
 USER_FMU = "paper_ss5_10p6kn with a controller FMU"
 DURATION = 60.0
