@@ -49,6 +49,15 @@ CASE_KEYS = ("fuel_rate_kg_per_h", "fuel_rate_without_foil_kg_per_h", "mean_ship
 TOTAL_KEYS = ("fuel_t", "fuel_without_foil_t", "co2_t", "co2_without_foil_t", "duration_h", "duration_without_foil_h")
 
 
+def settle_time(scenario):
+    """propulsion.settle_s of ``scenario``, or the default it stands for (kinds/propulsion.statistics_start)."""
+    from .kinds.propulsion import statistics_start
+    from .master import CoSimulation
+    from .scenario import check_against_hull
+
+    return statistics_start(CoSimulation(scenario, check_against_hull(scenario))) - scenario.sea.ramp
+
+
 class VoyageError(ScenarioError):
     pass
 
@@ -114,11 +123,15 @@ class Voyage:
         self.common = {**self.file.set}
         base = load_scenario(self.base, self._sets({}))
         self.ramp = base.sea.ramp
-        self.common["simulation.duration"] = self.ramp + self.file.record_s
         self.mode = base.propulsion.mode
         if self.mode not in ("constant_speed", "constant_power"):
             raise VoyageError(f"{source}: key 'scenario': {self.file.scenario} has propulsion.mode = {self.mode!r}; "
                               "expected constant_speed or constant_power (a voyage counts the engine's fuel)")
+        # every case: the ramp, the surge's settling from its calm-water start (the base setting's, the same
+        # for every case: propulsion.settle_s), then the record the statistics take
+        self.settle = settle_time(base)
+        self.common["propulsion.settle_s"] = self.settle
+        self.common["simulation.duration"] = self.ramp + self.settle + self.file.record_s
         if base.sea.kind != "irregular":
             raise VoyageError(f"{source}: key 'scenario': {self.file.scenario} has sea.kind = {base.sea.kind!r}; "
                               "expected irregular (each leg's sea state is set on it)")
@@ -304,7 +317,7 @@ def voyage_result(voyage, cases, by_id):
         total["fuel_saving_fraction_ci95_over_seeds"] = [float(np.mean(fractions)) - half,
                                                          float(np.mean(fractions)) + half]
     notes = [f"each leg is represented by its case's record of {voyage.file.record_s:g} s after a {voyage.ramp:g} s "
-             "ramp, taken as statistically steady: the leg's fuel is the record's mean fuel rate over the leg's time, "
+             f"ramp and {voyage.settle:.0f} s of the ship's speed settling (propulsion.settle_s), taken as statistically steady: the leg's fuel is the record's mean fuel rate over the leg's time, "
              "its time the leg's distance at the record's mean speed (its duration when it has no distance)",
              f"{len(groups)} cases x {len(voyage.file.seeds)} seeds for {len(voyage.legs)} legs (models/voyage."
              f"group_legs at Hs {voyage.resolution[0]:g} m, Tp {voyage.resolution[1]:g} s, heading "

@@ -232,8 +232,9 @@ def test_the_mean_speed_at_constant_power_in_waves_is_the_mean_balance_within_on
     """Issue 35's check: R_calm(u) + R_aw(u) - T_foil = (1 - t) T(u) at the run's mean delivered power, R_aw
     the surge's own method at the running speed, against the co-simulation's mean speed, with and without
     the foil, in the paper's sea (Hs 5 m; the propeller emerges 17 % of the time there, its losses in the
-    co-simulation only), 40 minutes after the statistics start."""
-    scenario = load_scenario(POWER, ["simulation.duration=2700", "output.plots=false"])
+    co-simulation only), 40 minutes after the ship has settled (10 minutes: the bare ship slows from 10.6 to
+    about 7 kn, where its surge time constant is 70 s)."""
+    scenario = load_scenario(POWER, ["simulation.duration=3020", "propulsion.settle_s=600", "output.plots=false"])
     summary = run_scenario(scenario, write=False)[0]
     for twin in ("", "_without_foil"):
         run, balance = summary[f"mean_ship_speed{twin}_kn"], summary[f"mean_balance_ship_speed{twin}_kn"]

@@ -177,7 +177,7 @@ def test_a_cases_fuel_rate_is_its_brake_power_record_through_the_sfoc(voyage_run
     summary = json.loads((out / "cases" / case["case_ids"][0] / "summary.json").read_text())
     with xr.open_dataset(out / "legs" / "leg_003.nc") as ds:
         assert ds.attrs["leg_leg"] == 3 and ds.attrs["leg_case"] == 1
-        keep = ds.time.values >= summary["statistics_from_s"]
+        keep = ds.time.values >= summary["propulsion_statistics_from_s"]
         t, p = ds.time.values[keep], ds["brake_power"].values[keep]
     from flapfoil.orchestrator.kinds.propulsion import propulsion_design
     from flapfoil.orchestrator.master import CoSimulation

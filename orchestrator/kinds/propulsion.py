@@ -48,6 +48,10 @@ class PropulsionSection(Section):
                                   "step [s], a whole multiple of simulation.step (null: simulation.step); the "
                                   "surge and the engine are slow beside the waves, and a quarter of the encounter "
                                   "period still samples the propeller's inflow (docs/propulsion.md: the study)")
+    settle_s: Optional[float] = Field(default=None, ge=0, description="the time after the sea's ramp the "
+                                      "propulsion's statistics skip, the ship's speed settling from its calm-water "
+                                      "start [s] (default: three surge time constants (m + A11)/R'(u) at the "
+                                      "setting's calm-water point)")
     governor_bandwidth: float = Field(default=4.0, gt=0, le=50, description="the shaft-speed governor's "
                                       "closed-loop bandwidth [rad/s]")
     wave_inflow: bool = Field(default=True, description="the incident wave's axial velocity at the propeller")
@@ -147,24 +151,31 @@ def surge_method(sim):
 
 
 def statistics_start(sim):
-    """The time [s] the propulsion's statistics start: the sea's ramp, then five surge time constants
-    (m + A11) / R'(u) at the calm-water point of the setting, the speed's settling from where the run
-    starts to the waves' mean."""
+    """The time [s] the propulsion's statistics start: the sea's ramp, then ``propulsion.settle_s`` or three
+    surge time constants (m + A11) / R'(u) at the calm-water point of the setting, the speed's settling from
+    where the run starts to the waves' mean (e^-3: 5 % of the start's offset left, and falling)."""
+    settle = sim.scenario.propulsion.settle_s
+    if settle is not None:
+        return float(sim.scenario.sea.ramp) + settle
     p, d, op, _, mass, added = propulsion_design(sim)
     from flapfoil.models.surge import holtrop_mennen_resistance
 
     r = _cached(sim, "resistance", lambda: holtrop_mennen_resistance(p, d["version"]))
     u = op.ship_speed
     slope = (r(u * 1.01) - r(u * 0.99)) / (0.02 * u)
-    return float(sim.scenario.sea.ramp) + 5.0 * (mass + added) / slope
+    return float(sim.scenario.sea.ramp) + 3.0 * (mass + added) / slope
 
 
-def _window(columns, sim):
-    """The columns from :func:`statistics_start` on (None when the record ends before it)."""
+def _windows(sim, columns, bare):
+    """The run's columns and its bare twin's (on the same times, which only the run's carry) from
+    :func:`statistics_start` on; None for both when the record ends before it."""
     if columns is None or "time" not in columns:
-        return columns
+        return columns, bare
     keep = np.asarray(columns["time"]) >= statistics_start(sim)
-    return {k: np.asarray(v)[keep] for k, v in columns.items()} if keep.any() else None
+    if not keep.any():
+        return None, None
+    return ({k: np.asarray(v)[keep] for k, v in columns.items()},
+            None if bare is None else {k: np.asarray(v)[keep] for k, v in bare.items()})
 
 
 def _mean(columns, key):
@@ -320,7 +331,7 @@ class SurgeKind(_Propulsion):
 
     def run_statistics(self, name, unit, sim, columns, bare):
         _, _, op, _, _, _ = propulsion_design(sim)
-        columns, bare = _window(columns, sim), _window(bare, sim)
+        columns, bare = _windows(sim, columns, bare)
         out = {"propulsion_statistics_from_s": statistics_start(sim)}
         _with_twin(out, "mean_ship_speed", "kn", columns, bare, "ship_speed", 1 / KNOT)
         _with_twin(out, "mean_wave_resistance", "N", columns, bare, "wave_resistance", 1.0)
@@ -358,7 +369,7 @@ class PropellerKind(_Propulsion):
                 "wave_inflow": int(sim.scenario.propulsion.wave_inflow), **sea_parameters(sim.scenario, sim.length)}
 
     def run_statistics(self, name, unit, sim, columns, bare):
-        columns, bare = _window(columns, sim), _window(bare, sim)
+        columns, bare = _windows(sim, columns, bare)
         out = {}
         _with_twin(out, "mean_delivered_power", "kW", columns, bare, "delivered_power", 1e-3)
         _with_twin(out, "mean_propeller_thrust", "N", columns, bare, "propeller_thrust", 1.0)
@@ -394,7 +405,7 @@ class MachineryKind(_Propulsion):
                 "initial_propeller_torque": op.torque}
 
     def run_statistics(self, name, unit, sim, columns, bare):
-        columns, bare = _window(columns, sim), _window(bare, sim)
+        columns, bare = _windows(sim, columns, bare)
         out = {}
         _with_twin(out, "mean_brake_power", "kW", columns, bare, "brake_power", 1e-3)
         _with_twin(out, "mean_fuel_index", "fraction", columns, bare, "fuel_index", 1.0)
@@ -435,11 +446,11 @@ class PropulsionControllerKind(_Propulsion):
         mode = section.mode
         method = surge_method(sim)
         out = {"propulsion_added_resistance_method": method}
-        if _window(columns, sim) is None:
+        if _windows(sim, columns, None)[0] is None:
             out["propulsion_statistics_note"] = (f"the record ends before the propulsion's statistics start at "
-                                                 f"{statistics_start(sim):.0f} s (the sea's ramp and five surge "
-                                                 "time constants): no speed, power or saving")
-        columns, bare = _window(columns, sim), _window(bare, sim)
+                                                 f"{statistics_start(sim):.0f} s (the sea's ramp and the surge's "
+                                                 "settling, propulsion.settle_s): no speed, power or saving")
+        columns, bare = _windows(sim, columns, bare)
         out.update(mean_balance_statistics(sim, columns, bare))
         if columns is None:
             return out
