@@ -153,7 +153,7 @@ def step_costs(n=3000, dt=0.05):
     waves = SlowlyVaryingAddedResistance(comps, np.full(comps.omega.size, 1.0e3), op.ship_speed)
     inflow = AxialWaveVelocity(comps, sp.x, sp.z, op.ship_speed)
     cases = {"propeller load (B-series, Reynolds correction)": lambda k: sp.load(op.shaft_speed, op.ship_speed, 0.1, 1.7),
-             "machinery step (governor every 0.02 s, RK4)": lambda k: mach.step(dt, op.shaft_speed, op.torque),
+             "machinery step (governor every 0.05 s, RK4)": lambda k: mach.step(dt, op.shaft_speed, op.torque),
              "surge step (tabulated Holtrop-Mennen)": lambda k: surge.step(dt, op.thrust),
              "Newman's slowly varying added resistance (200 components)": lambda k: waves.at(k * dt, dt),
              "axial wave velocity and elevation at the propeller (200 components)": lambda k: inflow.at(k * dt, dt)}
