@@ -167,6 +167,14 @@ def _window(columns, sim):
     return {k: np.asarray(v)[keep] for k, v in columns.items()} if keep.any() else None
 
 
+def _windows(columns, bare, sim):
+    """The run's columns and its bare twin's (which carry no ``time``: they are on the run's times) from
+    :func:`statistics_start` on, both on the same times."""
+    if bare is not None and columns is not None and "time" in columns and "time" not in bare:
+        bare = {**bare, "time": columns["time"]}
+    return _window(columns, sim), _window(bare, sim)
+
+
 def _mean(columns, key):
     return float(np.mean(columns[key])) if columns is not None and key in columns and len(columns[key]) else None
 
@@ -320,7 +328,7 @@ class SurgeKind(_Propulsion):
 
     def run_statistics(self, name, unit, sim, columns, bare):
         _, _, op, _, _, _ = propulsion_design(sim)
-        columns, bare = _window(columns, sim), _window(bare, sim)
+        columns, bare = _windows(columns, bare, sim)
         out = {"propulsion_statistics_from_s": statistics_start(sim)}
         _with_twin(out, "mean_ship_speed", "kn", columns, bare, "ship_speed", 1 / KNOT)
         _with_twin(out, "mean_wave_resistance", "N", columns, bare, "wave_resistance", 1.0)
@@ -358,7 +366,7 @@ class PropellerKind(_Propulsion):
                 "wave_inflow": int(sim.scenario.propulsion.wave_inflow), **sea_parameters(sim.scenario, sim.length)}
 
     def run_statistics(self, name, unit, sim, columns, bare):
-        columns, bare = _window(columns, sim), _window(bare, sim)
+        columns, bare = _windows(columns, bare, sim)
         out = {}
         _with_twin(out, "mean_delivered_power", "kW", columns, bare, "delivered_power", 1e-3)
         _with_twin(out, "mean_propeller_thrust", "N", columns, bare, "propeller_thrust", 1.0)
@@ -394,7 +402,7 @@ class MachineryKind(_Propulsion):
                 "initial_propeller_torque": op.torque}
 
     def run_statistics(self, name, unit, sim, columns, bare):
-        columns, bare = _window(columns, sim), _window(bare, sim)
+        columns, bare = _windows(columns, bare, sim)
         out = {}
         _with_twin(out, "mean_brake_power", "kW", columns, bare, "brake_power", 1e-3)
         _with_twin(out, "mean_fuel_index", "fraction", columns, bare, "fuel_index", 1.0)
@@ -439,7 +447,7 @@ class PropulsionControllerKind(_Propulsion):
             out["propulsion_statistics_note"] = (f"the record ends before the propulsion's statistics start at "
                                                  f"{statistics_start(sim):.0f} s (the sea's ramp and five surge "
                                                  "time constants): no speed, power or saving")
-        columns, bare = _window(columns, sim), _window(bare, sim)
+        columns, bare = _windows(columns, bare, sim)
         out.update(mean_balance_statistics(sim, columns, bare))
         if columns is None:
             return out
