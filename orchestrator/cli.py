@@ -406,8 +406,13 @@ def cmd_sweep(args):
         interrupted = False
     except SweepInterrupted as stop:
         summaries, executed, interrupted = stop.summaries, stop.executed, True
-    out = Path(args.out) if args.out else Sweep(args.sweep, args.set or ()).output
+    sweep = Sweep(args.sweep, args.set or ())
+    out = Path(args.out) if args.out else sweep.output
     _print(sweep_lines(summaries, executed, interrupted, args.retry_failed, out))
+    if sweep.year is not None and not interrupted:  # the annual fuel map (docs/voyage.md, "The year")
+        from .benefit import fuel_map_lines
+
+        _print(fuel_map_lines(json.loads((out / "fuel_map.json").read_text()), out))
     if interrupted:
         return EXIT_INTERRUPTED
     return 0 if not any(s.get("status") == "failed" for s in summaries) else 1

@@ -66,7 +66,7 @@ SUMMARY_FIELDS += tuple(old_name(k) for k in SUMMARY_FIELDS if old_name(k) != k)
 
 
 #: the keys of a sweep file (docs/orchestrator.md, "Sweeps")
-SWEEP_KEYS = ("base", "name", "mode", "axes", "set", "output")
+SWEEP_KEYS = ("base", "name", "mode", "axes", "set", "output", "year")
 
 
 class SweepError(ScenarioError):
@@ -120,17 +120,31 @@ class Sweep:
         unknown = set(data) - set(SWEEP_KEYS)
         if unknown:
             raise SweepError(f"{source}: unknown keys {sorted(unknown)}; expected some of {sorted(SWEEP_KEYS)}")
-        if "base" not in data or "axes" not in data:
-            raise SweepError(f"{source}: expected keys 'base' (a scenario file) and 'axes'")
+        if "base" not in data or ("axes" in data) == ("year" in data):
+            raise SweepError(f"{source}: expected keys 'base' (a scenario file) and either 'axes' or 'year' (the "
+                             "annual fuel map's grid)")
         self.base = (self.path.parent / data["base"]).resolve()
         self.name = str(data.get("name", self.path.stem))
         self.mode = data.get("mode", "cartesian")
         if self.mode not in ("cartesian", "zip"):
             raise SweepError(f"{source}: key 'mode' = {self.mode!r}: expected cartesian or zip")
-        if not isinstance(data["axes"], dict) or not data["axes"]:
+        self.year = None
+        if "year" in data:  # the annual fuel map (orchestrator/benefit.py): its cells as a zip sweep's cases
+            from .benefit import YearMap
+
+            if data.get("mode") is not None:
+                raise SweepError(f"{source}: key 'mode' = {self.mode!r}: a sweep with 'year' sets its own cases; "
+                                 "expected no mode")
+            try:
+                self.year = YearMap(data["year"], load_scenario(self.base), source)
+            except ScenarioError as err:
+                raise SweepError(str(err)) from None
+            self.mode, self.axes = "zip", self.year.axes()
+        elif not isinstance(data["axes"], dict) or not data["axes"]:
             raise SweepError(f"{source}: key 'axes': expected a mapping of scenario keys to values")
-        self.axes = {str(k): _ship_speeds(self.base, source) if (k, v) == ("ship.speed_kn", "ship")
-                     else _values(k, v, source) for k, v in data["axes"].items()}
+        else:
+            self.axes = {str(k): _ship_speeds(self.base, source) if (k, v) == ("ship.speed_kn", "ship")
+                         else _values(k, v, source) for k, v in data["axes"].items()}
         if self.mode == "zip" and len({len(v) for v in self.axes.values()}) != 1:
             raise SweepError(f"{source}: mode zip needs axes of equal length, got "
                              f"{ {k: len(v) for k, v in self.axes.items()} }")
@@ -632,3 +646,7 @@ def write_sweep(out, ds, summaries, sweep):
 
     if applies(ds):
         write_benefit(out, ds, sweep)
+    if getattr(sweep, "year", None) is not None:
+        from .benefit import write_fuel_map
+
+        write_fuel_map(out, summaries, sweep)

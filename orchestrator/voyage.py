@@ -294,15 +294,10 @@ def voyage_result(voyage, cases, by_id):
         row["setting"] = list(leg.setting) or None
     total = totals["total"]
     if len(voyage.file.seeds) > 1:  # the spread of the voyage's saving over the sea realisations
-        from scipy import stats
-
         fractions = [voyage_totals(voyage.legs, per_seed[s], fuel, voyage.resolution)["total"]["fuel_saving_fraction"]
                      for s in voyage.file.seeds]
-        n = len(fractions)
-        half = float(stats.t.ppf(0.975, n - 1) * np.std(fractions, ddof=1) / math.sqrt(n))
         total["fuel_saving_fraction_by_seed"] = fractions
-        total["fuel_saving_fraction_ci95_over_seeds"] = [float(np.mean(fractions)) - half,
-                                                         float(np.mean(fractions)) + half]
+        total["fuel_saving_fraction_ci95_over_seeds"] = interval_over_seeds(fractions)
     notes = [f"each leg is represented by its case's record of {voyage.file.record_s:g} s after a {voyage.ramp:g} s "
              "ramp, taken as statistically steady: the leg's fuel is the record's mean fuel rate over the leg's time, "
              "its time the leg's distance at the record's mean speed (its duration when it has no distance)",
@@ -317,6 +312,18 @@ def voyage_result(voyage, cases, by_id):
             "record_s": voyage.file.record_s, "seeds": list(voyage.file.seeds), "fuel": fuel,
             "cf_t_co2_per_t_fuel": totals["cf_t_co2_per_t_fuel"], "sfoc_source": voyage.fuel.curve().source,
             "total": total, "legs": totals["legs"], "cases": case_rows}
+
+
+def interval_over_seeds(values):
+    """The 95 % interval [low, high] of the mean of one figure over the sea realisations (Student's t over the
+    seeds' values; None for fewer than two)."""
+    from scipy import stats
+
+    n = len(values)
+    if n < 2:
+        return None
+    half = float(stats.t.ppf(0.975, n - 1) * np.std(values, ddof=1) / math.sqrt(n))
+    return [float(np.mean(values)) - half, float(np.mean(values)) + half]
 
 
 def write_voyage(out, voyage, cases, result):

@@ -132,6 +132,15 @@ def _propulsion_design(sim):
     return p, d, op, setting, mass, soding_surge_added_mass(p.displacement_volume, p.length, p.rho)
 
 
+def off_surge_heading(heading_deg, spreading_s=None):
+    """Why the surge's added resistance R_waves does not cover a sea from ``heading_deg`` (flapfoil's wave
+    heading, 180 head seas), or None where it does: its frequency-domain reference is of long-crested head
+    seas only (off them the surge runs without R_waves)."""
+    if float(heading_deg) != 180.0 or (spreading_s or 0.0) > 0:
+        return "the frequency-domain RAOs are of long-crested head seas only"
+    return None
+
+
 def surge_method(sim):
     """The added-resistance method the surge takes: the section's, or for ``auto`` SNNM above Fn 0.2 (Fn on
     the length of the ship's database at the nominal speed) and Gerritsma-Beukelman at or below it.  At Fn 0.2
@@ -269,8 +278,9 @@ def added_resistance_table(sim, system, method=None):
     method = surge_method(sim) if method is None else method
     if scenario.sea.kind == "calm":
         return None, None, "calm water"
-    if scenario.sea.heading_deg != 180.0 or (scenario.sea.spreading_s or 0.0) > 0:
-        return None, None, "the frequency-domain RAOs are of long-crested head seas only"
+    off = off_surge_heading(scenario.sea.heading_deg, scenario.sea.spreading_s)
+    if off:
+        return None, None, off
     n_foils = sum(1 for u in system.units.values() if role_of(u).foil)
     speeds, rows = [], []
     for u in added_resistance_speeds(sim):
