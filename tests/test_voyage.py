@@ -107,7 +107,8 @@ def test_a_bad_fuel_section_is_one_line_naming_the_key():
 @pytest.fixture(scope="module")
 def voyage_file(tmp_path_factory):
     """A hindcast on ERA5's names and grid (time x latitude x longitude), a track of 5 points whose first three
-    see one sea state and the last two another, and the voyage file: 60 s records, one seed."""
+    see one sea state and the last two another, and the voyage file: records of 460 s after the ramp (the
+    propulsion's statistics, the fuel keys among them, start 416 s in, after the surge settles), one seed."""
     import xarray as xr
 
     folder = tmp_path_factory.mktemp("voyage")
@@ -126,7 +127,7 @@ def voyage_file(tmp_path_factory):
     (folder / "track.csv").write_text("\n".join(rows) + "\n")
     path = folder / "voyage.yaml"
     path.write_text(f"name: test_voyage\nscenario: {SCENARIOS / 'paper_ss5_constant_speed.yaml'}\n"
-                    "hindcast: era5.nc\ntrack: track.csv\nrecord_s: 60\nseeds: [1]\n"
+                    "hindcast: era5.nc\ntrack: track.csv\nrecord_s: 460\nseeds: [1]\n"
                     "set: {output.plots: false, simulation.output_interval: 0.5}\n")
     return path
 
@@ -177,7 +178,7 @@ def test_a_cases_fuel_rate_is_its_brake_power_record_through_the_sfoc(voyage_run
     summary = json.loads((out / "cases" / case["case_ids"][0] / "summary.json").read_text())
     with xr.open_dataset(out / "legs" / "leg_003.nc") as ds:
         assert ds.attrs["leg_leg"] == 3 and ds.attrs["leg_case"] == 1
-        keep = ds.time.values >= summary["statistics_from_s"]
+        keep = ds.time.values >= summary["propulsion_statistics_from_s"]  # after the surge settles
         t, p = ds.time.values[keep], ds["brake_power"].values[keep]
     from flapfoil.orchestrator.kinds.propulsion import propulsion_design
     from flapfoil.orchestrator.master import CoSimulation
