@@ -107,7 +107,8 @@ def test_a_bad_fuel_section_is_one_line_naming_the_key():
 @pytest.fixture(scope="module")
 def voyage_file(tmp_path_factory):
     """A hindcast on ERA5's names and grid (time x latitude x longitude), a track of 5 points whose first three
-    see one sea state and the last two another, and the voyage file: 60 s records, one seed."""
+    see one sea state and the last two another, and the voyage file: records of 60 s after the ramp and the
+    surge's settling (the voyage adds propulsion.settle_s to each case's duration), one seed."""
     import xarray as xr
 
     folder = tmp_path_factory.mktemp("voyage")
