@@ -5,9 +5,10 @@
     python benchmarks/propulsion.py nominal                 # the hull's nominal speed at constant power
 
 ``wall``: each scenario's whole `flapfoil run` (its run without the foils, the balance, the files) in a fresh
-process, the paper's case and the two propulsion scenarios in turn, ``--repeat`` rounds; wall and CPU time
-(user + system of the child), and each propulsion run's ratio to the paper case's of the same round (the
-machine's load changes between rounds, the ratio within a round less).
+process, the paper's case and the two propulsion scenarios in turn, each also without its propulsion
+(propulsion.mode=null: the same hull speed and sea as today's run), ``--repeat`` rounds; wall and CPU time
+(user + system of the child), and each run's ratios within its round (the machine's load changes between
+rounds, the ratio within a round less).
 ``step``: the constant-power scenario at several propulsion steps (the units' own communication step); the
 mean speeds and brake powers with and without the foil, and their change against the 0.05 s run.
 ``nominal``: the constant-power scenario with the hull's linear seakeeping (ship.speed_kn) at the stored
@@ -48,13 +49,16 @@ def run(scenario, sets=(), out=None):
 
 
 def wall(repeat):
-    print("| round | scenario | wall [s] | CPU [s] | wall / paper case | CPU / paper case |\n|---|---|---|---|---|---|")
+    print("| round | scenario | wall [s] | CPU [s] | wall / paper case | wall / the same without propulsion |"
+          "\n|---|---|---|---|---|---|")
     for r in range(1, repeat + 1):
         _, w0, c0 = run("paper_ss5_10p6kn")
-        print(f"| {r} | paper_ss5_10p6kn | {w0:.1f} | {c0:.1f} | 1 | 1 |", flush=True)
+        print(f"| {r} | paper_ss5_10p6kn | {w0:.1f} | {c0:.1f} | 1 | |", flush=True)
         for name in ("paper_ss5_constant_power", "paper_ss5_constant_speed"):
+            _, wn, cn = run(name, ["propulsion.mode=null"])  # today's run of the same case: no propulsion
+            print(f"| {r} | {name}, propulsion.mode=null | {wn:.1f} | {cn:.1f} | {wn / w0:.2f} | 1 |", flush=True)
             _, w, c = run(name)
-            print(f"| {r} | {name} | {w:.1f} | {c:.1f} | {w / w0:.2f} | {c / c0:.2f} |", flush=True)
+            print(f"| {r} | {name} | {w:.1f} | {c:.1f} | {w / w0:.2f} | {w / wn:.2f} |", flush=True)
 
 
 def _row(label, summary, reference=None):

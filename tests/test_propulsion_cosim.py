@@ -137,18 +137,30 @@ def test_a_bad_mode_is_refused_in_one_line():
 
 @pytest.mark.parametrize("unit", ["surge", "propeller", "machinery", "propulsion_controller"])
 def test_each_fmu_alone_in_fmpy_with_its_defaults_is_valid_and_steady(unit, tmp_path):
-    """Each FMU runs alone with its defaults (the paper ship's design point): the state stays at its start
-    (the defaults are the calm-water balance, the inputs held at theirs), and fmpy validates it."""
+    """Each FMU runs alone with its defaults (the paper ship's design point), fmpy and the FMU manipulation
+    toolbox find it valid; the states stay at their start (the defaults are the calm-water balance, the inputs
+    held at theirs; the propeller alone meets its default sea, so its loads move)."""
     from fmpy import simulate_fmu
     from fmpy.validation import validate_fmu
 
     from flapfoil.orchestrator.fmu_cache import ensure_fmu
     import os
 
+    import subprocess
+    import sys
+
     fmu, _ = ensure_fmu(unit, ("paper_ship",), Path(os.environ["FLAPFOIL_CACHE"]))
     assert validate_fmu(str(fmu)) == []
+    tool = Path(sys.executable).with_name("fmutool")  # the FMU manipulation toolbox's checker
+    assert tool.is_file()
+    out = subprocess.run([str(tool), "-input", str(fmu), "-check"], capture_output=True, text=True)
+    assert "compliant with FMI-2.0" in out.stdout + out.stderr and "No semantic error" in out.stdout + out.stderr
     result = simulate_fmu(str(fmu), stop_time=5.0, step_size=0.05)
-    assert np.all(np.isfinite(result[result.dtype.names[1]]))
+    for name in result.dtype.names[1:]:
+        values = result[name]
+        assert np.all(np.isfinite(values)), name
+        if unit != "propeller":  # the defaults are the calm-water balance: every output stays where it starts
+            assert np.max(np.abs(values - values[0])) <= 1e-6 * max(np.max(np.abs(values)), 1e-9), name
 
 
 @pytest.mark.parametrize("name, value, words", [("pitch_ratio", 1.6, ("pitch_ratio", "1.6", "1.4")),
