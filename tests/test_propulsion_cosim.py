@@ -254,3 +254,31 @@ def test_the_mean_speed_at_constant_power_in_waves_is_the_mean_balance_within_on
     assert summary["mean_ship_speed_kn"] > summary["mean_ship_speed_without_foil_kn"] + 0.5
     low, high = summary["speed_loss_range_kn"]
     assert low <= summary["speed_loss_by_method_kn"][summary["propulsion_added_resistance_method"]] <= high
+
+
+def test_the_savings_at_the_same_speed_by_method_are_the_mean_balances_through_the_sfoc():
+    """At constant speed the mean balance's brake powers by method give the power saving and, through the
+    engine's SFOC curve, the fuel saving by method; the engine with the foil works at a lower load, where the
+    IMO4 curve's SFOC is higher, so each method's fuel saving is below its power saving."""
+    from flapfoil.models.fuel import fuel_rate
+    from flapfoil.orchestrator.master import CoSimulation
+    from flapfoil.orchestrator.scenario import check_against_hull
+    from flapfoil.orchestrator.kinds.propulsion import propulsion_design
+
+    scenario = load_scenario(ROOT / "scenarios" / "paper_ss5_constant_speed.yaml",
+                             ["simulation.duration=200", "propulsion.settle_s=60", "output.plots=false"])
+    summary = run_scenario(scenario, write=False)[0]
+    with_foil = summary["mean_balance_brake_power_by_method_kW"]
+    without = summary["mean_balance_brake_power_without_foil_by_method_kW"]
+    mcr = propulsion_design(CoSimulation(scenario, check_against_hull(scenario)))[1]["mcr_power_W"]
+    curve = scenario.fuel.curve()
+    assert set(with_foil) == set(without) == {"gerritsma_beukelman", "gerritsma_beukelman_faltinsen", "snnm"}
+    for method in with_foil:
+        power = summary["mean_balance_brake_power_saving_by_method_fraction"][method]
+        fuel = summary["fuel_saving_at_same_speed_by_method_fraction"][method]
+        assert power == pytest.approx(1 - with_foil[method] / without[method], rel=1e-12)
+        assert fuel == pytest.approx(1 - float(fuel_rate(with_foil[method] * 1e3, mcr, curve))
+                                     / float(fuel_rate(without[method] * 1e3, mcr, curve)), rel=1e-12)
+        assert 0 < fuel < power
+    low, high = summary["fuel_saving_at_same_speed_range"]
+    assert low == min(summary["fuel_saving_at_same_speed_by_method_fraction"].values()) and high >= low

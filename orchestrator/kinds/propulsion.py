@@ -580,4 +580,23 @@ def mean_balance_statistics(sim, columns, bare):
         if saving:
             out["mean_balance_brake_power_saving_by_method_fraction"] = saving
             out["mean_balance_brake_power_saving_range"] = [min(saving.values()), max(saving.values())]
+            out.update(_fuel_saving_by_method(sim, d["mcr_power_W"], a, b))
     return out
+
+
+def _fuel_saving_by_method(sim, mcr_power, with_foil_kW, without_kW):
+    """The fuel saving at the same speed by every method: 1 - F(P_B)/F(P_B,0) of the mean balance's brake
+    powers through the ``fuel:`` section's SFOC curve (the run's own saving, from its records, is
+    ``fuel_saving_at_same_speed_fraction``); left out, with the reason, where the curve does not reach a load."""
+    from flapfoil.models.fuel import fuel_rate
+
+    curve = sim.scenario.fuel.curve()
+    try:
+        saving = {m: 1.0 - float(fuel_rate(with_foil_kW[m] * 1e3, mcr_power, curve))
+                  / float(fuel_rate(without_kW[m] * 1e3, mcr_power, curve)) for m in with_foil_kW if m in without_kW}
+    except ValueError as err:
+        return {"propulsion_saving_note": f"no fuel saving by method: {err}"}
+    if not saving:
+        return {}
+    return {"fuel_saving_at_same_speed_by_method_fraction": saving,
+            "fuel_saving_at_same_speed_range": [min(saving.values()), max(saving.values())]}
