@@ -232,6 +232,18 @@ def batch_means_interval(times, values, batches=10, min_batches=5, max_lag1=0.5)
     return total, (float(total - half), float(total + half)), batches, lag1
 
 
+def interval_over_seeds(values):
+    """The 95 % interval [low, high] of the mean of one figure over the sea realisations (Student's t over the
+    seeds' values; None for fewer than two)."""
+    from scipy import stats
+
+    n = len(values)
+    if n < 2:
+        return None
+    half = float(stats.t.ppf(0.975, n - 1) * np.std(values, ddof=1) / math.sqrt(n))
+    return [float(np.mean(values)) - half, float(np.mean(values)) + half]
+
+
 def fuel_from_power_series(times, brake_power, mcr_power, curve: SfocCurve, fuel="HFO", skip=0.0, batches=10):
     """Fuel and CO2 of a brake-power record [W] at ``times`` [s] (after ``skip`` [s], the ramp)."""
     ft = fuel_type(fuel)

@@ -148,7 +148,7 @@ class YearMap:
     def __init__(self, data, base, source):
         from flapfoil.models.voyage import scatter_sea_states
 
-        from .voyage import SETTING_KEYS
+        from .kinds.propulsion import SETTING_KEYS
 
         try:
             self.section = YearSection(**(data or {})) if isinstance(data, dict) or data is None else None
@@ -248,7 +248,7 @@ def annual_fuel(year, summaries, mcr_power, curve, cf, held_kn=None):
     foils, the saving with its interval over the seeds and its range over the added-resistance methods."""
     from flapfoil.models.fuel import fuel_rate
 
-    from .voyage import interval_over_seeds
+    from flapfoil.models.fuel import interval_over_seeds
 
     hours = year.section.hours_at_sea_per_year
     seeds = year.section.seeds

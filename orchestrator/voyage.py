@@ -32,12 +32,11 @@ import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
 from flapfoil.files import atomic_write
+from flapfoil.models.fuel import interval_over_seeds
 
+from .kinds.propulsion import SETTING_KEYS
 from .sections import ScenarioError, Section
 
-#: what a leg's setting sets in the base scenario, by the propulsion mode it needs
-SETTING_KEYS = {"speed_kn": ("constant_speed", ("propulsion.ship_speed_kn", "ship.speed_kn")),
-                "power_kW": ("constant_power", ("propulsion.brake_power_kW",))}
 #: the leg's column behind each key a case sets (for the one-line error naming it)
 COLUMN_OF = {"sea.hs": "swh", "sea.tp": "pp1d", "sea.heading_deg": "mwd/course_deg",
              "propulsion.ship_speed_kn": "speed_kn", "ship.speed_kn": "speed_kn",
@@ -325,18 +324,6 @@ def voyage_result(voyage, cases, by_id):
             "record_s": voyage.file.record_s, "seeds": list(voyage.file.seeds), "fuel": fuel,
             "cf_t_co2_per_t_fuel": totals["cf_t_co2_per_t_fuel"], "sfoc_source": voyage.fuel.curve().source,
             "total": total, "legs": totals["legs"], "cases": case_rows}
-
-
-def interval_over_seeds(values):
-    """The 95 % interval [low, high] of the mean of one figure over the sea realisations (Student's t over the
-    seeds' values; None for fewer than two)."""
-    from scipy import stats
-
-    n = len(values)
-    if n < 2:
-        return None
-    half = float(stats.t.ppf(0.975, n - 1) * np.std(values, ddof=1) / math.sqrt(n))
-    return [float(np.mean(values)) - half, float(np.mean(values)) + half]
 
 
 def write_voyage(out, voyage, cases, result):

@@ -26,6 +26,9 @@ from ..sea import sea_parameters
 from ..sections import ScenarioError, Section
 from . import UnitKind
 
+#: what a voyage leg's or a fuel map cell's setting sets in the base scenario, by the propulsion mode it needs
+SETTING_KEYS = {"speed_kn": ("constant_speed", ("propulsion.ship_speed_kn", "ship.speed_kn")),
+                "power_kW": ("constant_power", ("propulsion.brake_power_kW",))}
 MODE_CODES = {"constant_shaft_speed": 0, "constant_power": 1, "constant_speed": 2}
 
 

@@ -4,7 +4,7 @@
 # record of 600 s after the ramp per seed with the run without the foil on the same waves; the cells'
 # fuel rates weighted by their occurrence over 6000 hours at sea per year.  Cells the engine cannot hold and
 # the heading the surge's added resistance does not cover (150 deg) are left out with their share.
-# flapfoil sweep scenarios/year_fuel_map.yaml --workers 2 --out DIR
+# flapfoil sweep scenarios/sweep_year_fuel_map.yaml --workers 2 --out DIR
 base: paper_ss5_constant_speed.yaml
 name: year_fuel_map
 year:
