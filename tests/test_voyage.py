@@ -107,8 +107,8 @@ def test_a_bad_fuel_section_is_one_line_naming_the_key():
 @pytest.fixture(scope="module")
 def voyage_file(tmp_path_factory):
     """A hindcast on ERA5's names and grid (time x latitude x longitude), a track of 5 points whose first three
-    see one sea state and the last two another, and the voyage file: records of 60 s after the ramp and the
-    surge's settling (the voyage adds propulsion.settle_s to each case's duration), one seed."""
+    see one sea state and the last two another, and the voyage file: records of 60 s after the ramp and 60 s
+    of the surge's settling (the voyage adds propulsion.settle_s to each case's duration), one seed."""
     import xarray as xr
 
     folder = tmp_path_factory.mktemp("voyage")
@@ -128,7 +128,7 @@ def voyage_file(tmp_path_factory):
     path = folder / "voyage.yaml"
     path.write_text(f"name: test_voyage\nscenario: {SCENARIOS / 'paper_ss5_constant_speed.yaml'}\n"
                     "hindcast: era5.nc\ntrack: track.csv\nrecord_s: 60\nseeds: [1]\n"
-                    "set: {output.plots: false, simulation.output_interval: 0.5}\n")
+                    "set: {output.plots: false, simulation.output_interval: 0.5, propulsion.settle_s: 60}\n")
     return path
 
 

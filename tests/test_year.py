@@ -101,11 +101,11 @@ def test_the_default_hours_at_sea_and_bad_year_keys_in_one_line(tmp_path):
 @pytest.fixture(scope="module")
 def year_file(tmp_path_factory):
     """A 2 x 1 map: sea states 2 (held) and 6 (Hs 5 m: the engine cannot hold 8.61 kn without the foil), head
-    seas, one seed; 500 s runs (the propulsion's statistics start after the ramp and the surge's settling,
-    propulsion.settle_s: about 260 s in at 8.61 kn)."""
+    seas, one seed; 240 s runs, the propulsion's statistics from 80 s (the ramp and propulsion.settle_s = 60 s:
+    the bare ship in sea state 6 is still slowing then, further below the speed held)."""
     path = tmp_path_factory.mktemp("year") / "year.yaml"
     path.write_text(f"base: {BASE}\nname: test_year\nyear:\n  sea_states: ['2', '6']\n  speed_kn: [{SPEED_KN}]\n"
-                    "  hours_at_sea_per_year: 4000\nset: {simulation.duration: 500, output.plots: false, "
+                    "  hours_at_sea_per_year: 4000\nset: {simulation.duration: 240, propulsion.settle_s: 60, output.plots: false, "
                     "simulation.output_interval: 0.5}\n")
     return path
 
