@@ -687,6 +687,7 @@ def _compile_loop(units, gathers, jacobi, bus, data, check_finite, events, where
         if u._n_rec:
             getrec.append([f"u = {j}", f"s = get{j}(c{j}, rvr{j}, nrec{j}, rval{j})",
                            f"if s > 1: fail{j}(s, 'fmi2GetReal')"])
+
     def when(j, lines, phase):
         """``lines`` under the condition that unit j takes part in this macro step's ``phase``."""
         m = every[j]
