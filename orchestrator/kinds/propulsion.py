@@ -5,7 +5,9 @@
 
 The propeller and engine are sized for the hull's calm-water resistance at ``design_speed_kn``
 (models/operating_point.size_propulsion); a run starts at the calm-water operating point of its setting.  The
-foils and their controllers keep the nominal speed (``ship.speed_kn``), as the hull's linear seakeeping does.
+surge's speed is what the propeller, the foils' inflow and their pitch laws read; the hull's linear seakeeping
+and the waves' encounter stay at the nominal speed (``ship.speed_kn``).  The four units step every
+``propulsion.step`` (their own communication step, the master's multirate).
 """
 
 from __future__ import annotations
