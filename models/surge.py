@@ -28,6 +28,7 @@ numpy only (the surge FMU embeds it).
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -145,7 +146,7 @@ def interpolation_weights(speeds, u):
         return 0, 0.0
     if u >= g[-1]:
         return len(g) - 2, 1.0
-    k = max(i for i in range(len(g) - 1) if g[i] <= u)
+    k = bisect.bisect_right(g, u) - 1  # g[k] <= u < g[k + 1]
     return k, (u - g[k]) / (g[k + 1] - g[k])
 
 
